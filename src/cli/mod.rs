@@ -1,0 +1,4 @@
+//! One module per subcommand: argument struct and `run`.
+
+pub mod clump;
+pub mod doe;

@@ -1,0 +1,80 @@
+//! The clump model: overlapping spheres in the body frame plus the body's mass properties.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// One sphere of a clump, in the body frame (origin at the centre of mass, axes principal).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClumpSphere {
+    /// Centre in the body frame (m).
+    pub center: [f64; 3],
+    /// Radius (m).
+    pub radius: f64,
+    /// True when the sphere can touch the outside; interior spheres are kept but not used in contact.
+    pub surface: bool,
+}
+
+/// A rigid clump of spheres with its mass properties, in its principal body frame.
+///
+/// Convention: the centre of mass is at the origin and the body axes are principal, so the
+/// inertia tensor is `diag(principal_inertia)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClumpModel {
+    /// A short name (e.g. `peanut-1176`).
+    pub name: String,
+    /// The spheres (surface and interior).
+    pub spheres: Vec<ClumpSphere>,
+    /// Mass (kg).
+    pub mass: f64,
+    /// Principal moments of inertia about the centre of mass (kg m^2), along body x, y, z.
+    pub principal_inertia: [f64; 3],
+}
+
+impl ClumpModel {
+    /// A single sphere of radius `r` and density `rho` (the simplest clump).
+    pub fn single_sphere(radius: f64, density: f64) -> Self {
+        let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+        let i = 0.4 * mass * radius * radius;
+        ClumpModel {
+            name: "sphere".into(),
+            spheres: vec![ClumpSphere {
+                center: [0.0; 3],
+                radius,
+                surface: true,
+            }],
+            mass,
+            principal_inertia: [i, i, i],
+        }
+    }
+
+    /// The spheres that take part in contact detection.
+    pub fn surface_spheres(&self) -> impl Iterator<Item = &ClumpSphere> {
+        self.spheres.iter().filter(|s| s.surface)
+    }
+
+    /// Radius of the smallest surface sphere (m); drives the Rayleigh time step.
+    pub fn min_radius(&self) -> f64 {
+        self.surface_spheres()
+            .map(|s| s.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Distance from the centre of mass to the farthest sphere surface (m): the bounding radius.
+    pub fn bounding_radius(&self) -> f64 {
+        self.spheres
+            .iter()
+            .map(|s| Vector3::from(s.center).norm() + s.radius)
+            .fold(0.0, f64::max)
+    }
+
+    /// Half extents of the body-frame axis-aligned box enclosing all spheres (m).
+    pub fn half_extents(&self) -> [f64; 3] {
+        let mut h = [0.0f64; 3];
+        for s in &self.spheres {
+            for k in 0..3 {
+                h[k] = h[k].max(s.center[k].abs() + s.radius);
+            }
+        }
+        h
+    }
+}

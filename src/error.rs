@@ -1,0 +1,108 @@
+//! Errors: every bad input names its field and the allowed range.
+
+/// Result type of the crate.
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// Everything that can go wrong in clumpdem.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A value lies outside its allowed range.
+    #[error("invalid `{field}` = {value}: allowed {range}")]
+    OutOfRange {
+        /// Name of the field as the user wrote it (config key or CLI flag).
+        field: String,
+        /// The offending value.
+        value: String,
+        /// The allowed range, in words.
+        range: String,
+    },
+    /// Any other invalid input, with a message that says what and where.
+    #[error("{0}")]
+    Invalid(String),
+    /// A simulation went unstable.
+    #[error("simulation stopped at step {step}, body {body}: {cause}")]
+    Blowup {
+        /// Step number at which the problem was found.
+        step: u64,
+        /// Index of the offending body.
+        body: usize,
+        /// What was wrong.
+        cause: String,
+    },
+    /// File system error, with the path.
+    #[error("{path}: {source}")]
+    Io {
+        /// The path involved.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// An `Invalid` error from anything printable.
+    pub fn invalid(msg: impl Into<String>) -> Self {
+        Error::Invalid(msg.into())
+    }
+    /// An I/O error naming the path.
+    pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.as_ref().display().to_string(),
+            source,
+        }
+    }
+}
+
+/// Check `lo <= value <= hi` (bounds inclusive as flagged); name `field` in the error.
+pub fn check_range(
+    field: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    lo_inclusive: bool,
+    hi_inclusive: bool,
+) -> Result<()> {
+    let above = if lo_inclusive { value >= lo } else { value > lo };
+    let below = if hi_inclusive { value <= hi } else { value < hi };
+    if value.is_finite() && above && below {
+        return Ok(());
+    }
+    let l = if lo_inclusive { '[' } else { '(' };
+    let h = if hi_inclusive { ']' } else { ')' };
+    let fmt = |x: f64| {
+        if x.is_infinite() {
+            if x > 0.0 { "inf".to_string() } else { "-inf".to_string() }
+        } else {
+            format!("{x}")
+        }
+    };
+    Err(Error::OutOfRange {
+        field: field.to_string(),
+        value: format!("{value}"),
+        range: format!("{l}{}, {}{h}", fmt(lo), fmt(hi)),
+    })
+}
+
+/// Check that `value` is finite and strictly positive.
+pub fn check_positive(field: &str, value: f64) -> Result<()> {
+    check_range(field, value, 0.0, f64::INFINITY, false, false)
+}
+
+/// Check that `value` is finite and not negative.
+pub fn check_non_negative(field: &str, value: f64) -> Result<()> {
+    check_range(field, value, 0.0, f64::INFINITY, true, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_message_names_field_and_range() {
+        let e = check_range("poisson_ratio", 0.7, -1.0, 0.5, false, false).unwrap_err();
+        let s = e.to_string();
+        assert!(s.contains("poisson_ratio") && s.contains("(-1, 0.5)"), "{s}");
+        assert!(check_positive("radius", f64::NAN).is_err());
+        assert!(check_non_negative("friction", 0.0).is_ok());
+    }
+}

@@ -1,0 +1,17 @@
+//! clumpdem: discrete-element simulation of seeds as rigid clumps of overlapping spheres,
+//! built on the Rapier physics engine, with the calibration studies of the peanut paper.
+//!
+//! Floors, each using only the ones below it:
+//! `shape` -> `clump` -> `material`, `contact`, `integrate`, `world`, `sim` -> `experiments`
+//! -> `measure` -> `study`.
+
+pub mod clump;
+pub mod error;
+pub mod measure;
+pub mod shape;
+pub mod study;
+
+pub use error::{Error, Result};
+
+/// The vector type used throughout (f64: overlaps are micrometres on positions of decimetres).
+pub type Vec3 = nalgebra::Vector3<f64>;

@@ -1,0 +1,34 @@
+//! The `clumpdem` command line.
+
+use clap::{Parser, Subcommand};
+
+mod cli;
+
+/// clumpdem: DEM of seeds as sphere clumps, calibrated like the peanut paper.
+#[derive(Parser)]
+#[command(name = "clumpdem", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fill a seed shape with spheres and report the clump's fidelity and mass properties.
+    Clump(cli::clump::Args),
+    /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
+    #[command(subcommand)]
+    Doe(cli::doe::Command),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Clump(a) => cli::clump::run(a),
+        Command::Doe(c) => cli::doe::run(c),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(2);
+    }
+}

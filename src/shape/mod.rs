@@ -1,0 +1,1 @@
+//! Seed shapes: ellipsoid, peanut kernel, closed triangle mesh (STL).

@@ -1,0 +1,1 @@
+//! Studies: designs of experiments, calibration campaigns, the closed loop.
