@@ -15,3 +15,9 @@ pub use error::{Error, Result};
 
 /// The vector type used throughout (f64: overlaps are micrometres on positions of decimetres).
 pub type Vec3 = nalgebra::Vector3<f64>;
+pub mod contact;
+pub mod experiments;
+pub mod integrate;
+pub mod material;
+pub mod sim;
+pub mod world;

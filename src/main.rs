@@ -16,6 +16,8 @@ struct Cli {
 enum Command {
     /// Fill a seed shape with spheres and report the clump's fidelity and mass properties.
     Clump(cli::clump::Args),
+    /// A single-sphere impact on a wall or a sphere, compared with Hertz theory.
+    Impact(cli::impact::Args),
     /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
     #[command(subcommand)]
     Doe(cli::doe::Command),
@@ -26,6 +28,7 @@ fn main() {
     let result = match cli.command {
         Command::Clump(a) => cli::clump::run(a),
         Command::Doe(c) => cli::doe::run(c),
+        Command::Impact(a) => cli::impact::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,3 +2,4 @@
 
 pub mod clump;
 pub mod doe;
+pub mod impact;

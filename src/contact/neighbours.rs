@@ -1,0 +1,254 @@
+//! Neighbour lists: the sphere pairs (and sphere-wall pairs) that may touch before the next
+//! rebuild, found per candidate body pair with a body-frame grid of each clump's surface spheres.
+//!
+//! The lists carry the contact history (tangential displacement, rolling spring), which
+//! survives rebuilds: both lists are kept sorted by key and merged.
+
+use nalgebra::Matrix3;
+
+use crate::Vec3;
+
+/// A sphere pair of two bodies that may touch; carries its contact history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpherePair {
+    /// First body (a < b).
+    pub a: u32,
+    /// Second body.
+    pub b: u32,
+    /// Sphere of a (index into the flat surface-sphere table).
+    pub sa: u32,
+    /// Sphere of b (index into the flat surface-sphere table).
+    pub sb: u32,
+    /// Index of the material-pair coefficients.
+    pub coeff: u32,
+    /// Elastic tangential displacement (m), world frame.
+    pub shear: Vec3,
+    /// Rolling spring torque (N m), world frame (elastic-plastic model).
+    pub roll: Vec3,
+}
+
+impl SpherePair {
+    /// Sort and merge key.
+    pub fn key(&self) -> (u32, u32, u32, u32) {
+        (self.a, self.b, self.sa, self.sb)
+    }
+}
+
+/// A sphere of a body that may touch a wall; carries its contact history.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallPair {
+    /// The wall.
+    pub wall: u32,
+    /// The body.
+    pub body: u32,
+    /// The sphere (index into the flat surface-sphere table).
+    pub sphere: u32,
+    /// Index of the material-pair coefficients.
+    pub coeff: u32,
+    /// Elastic tangential displacement (m), world frame.
+    pub shear: Vec3,
+    /// Rolling spring torque (N m), world frame.
+    pub roll: Vec3,
+}
+
+impl WallPair {
+    /// Sort and merge key.
+    pub fn key(&self) -> (u32, u32, u32) {
+        (self.wall, self.body, self.sphere)
+    }
+}
+
+/// Copy the history of pairs present in both sorted lists from `old` into `new`.
+pub fn carry_history<T: Copy, K: Ord>(
+    old: &[T],
+    new: &mut [T],
+    key: impl Fn(&T) -> K,
+    copy: impl Fn(&T, &mut T),
+) {
+    let mut i = 0;
+    for n in new.iter_mut() {
+        let k = key(n);
+        while i < old.len() && key(&old[i]) < k {
+            i += 1;
+        }
+        if i < old.len() && key(&old[i]) == k {
+            copy(&old[i], n);
+        }
+    }
+}
+
+/// A uniform grid over one clump's surface spheres, in the body frame.
+#[derive(Clone, Debug)]
+pub struct ClumpGrid {
+    origin: Vec3,
+    cell: f64,
+    dims: [usize; 3],
+    starts: Vec<u32>,
+    items: Vec<u32>,
+    max_radius: f64,
+}
+
+impl ClumpGrid {
+    /// Build the grid of spheres (`centers`, `radii`, body frame); ids are positions in the slices.
+    pub fn new(centers: &[Vec3], radii: &[f64]) -> Self {
+        let max_radius = radii.iter().cloned().fold(0.0, f64::max);
+        let mut lo = Vec3::repeat(f64::INFINITY);
+        let mut hi = Vec3::repeat(f64::NEG_INFINITY);
+        for c in centers {
+            lo = lo.inf(c);
+            hi = hi.sup(c);
+        }
+        let span = hi - lo;
+        // about 8 spheres a cell, never finer than a sphere diameter
+        let vol = (span.x + 1e-12) * (span.y + 1e-12) * (span.z + 1e-12);
+        let cell = (2.0 * max_radius)
+            .max((vol * 8.0 / centers.len() as f64).cbrt())
+            .max(1e-9);
+        let dims = [0, 1, 2].map(|k| ((span[k] / cell).floor() as usize + 1).min(256));
+        let cell_of = |c: &Vec3| -> usize {
+            let ix = [0, 1, 2].map(|k| (((c[k] - lo[k]) / cell) as usize).min(dims[k] - 1));
+            (ix[2] * dims[1] + ix[1]) * dims[0] + ix[0]
+        };
+        let ncell = dims[0] * dims[1] * dims[2];
+        let mut counts = vec![0u32; ncell + 1];
+        for c in centers {
+            counts[cell_of(c) + 1] += 1;
+        }
+        for i in 0..ncell {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts.clone();
+        let mut items = vec![0u32; centers.len()];
+        for (i, c) in centers.iter().enumerate() {
+            let k = cell_of(c);
+            items[fill[k] as usize] = i as u32;
+            fill[k] += 1;
+        }
+        ClumpGrid {
+            origin: lo,
+            cell,
+            dims,
+            starts: counts,
+            items,
+            max_radius,
+        }
+    }
+
+    /// Largest sphere radius in the grid (m).
+    pub fn max_radius(&self) -> f64 {
+        self.max_radius
+    }
+
+    /// Call `f` with every sphere whose centre may lie within `reach` of `p` (body frame).
+    pub fn for_each_near(&self, p: &Vec3, reach: f64, mut f: impl FnMut(u32)) {
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        for k in 0..3 {
+            let a = ((p[k] - reach - self.origin[k]) / self.cell).floor();
+            let b = ((p[k] + reach - self.origin[k]) / self.cell).floor();
+            if b < 0.0 || a > (self.dims[k] - 1) as f64 {
+                return;
+            }
+            lo[k] = a.max(0.0) as usize;
+            hi[k] = (b as usize).min(self.dims[k] - 1);
+        }
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                let row = (z * self.dims[1] + y) * self.dims[0];
+                let s = self.starts[row + lo[0]] as usize;
+                let e = self.starts[row + hi[0] + 1] as usize;
+                for &i in &self.items[s..e] {
+                    f(i);
+                }
+            }
+        }
+    }
+}
+
+/// One body's pose and clump geometry, as the pair search sees it.
+pub struct BodyView<'a> {
+    /// Centre of mass (world).
+    pub pos: Vec3,
+    /// Rotation matrix body -> world.
+    pub rot: Matrix3<f64>,
+    /// Surface-sphere centres (body frame).
+    pub centers: &'a [Vec3],
+    /// Surface-sphere radii.
+    pub radii: &'a [f64],
+    /// The grid of those spheres.
+    pub grid: &'a ClumpGrid,
+    /// Bounding radius about the centre of mass.
+    pub bounding_radius: f64,
+}
+
+/// Push every sphere pair (i of a, j of b; local indices) closer than `skin` surface to surface.
+pub fn sphere_pairs_within(a: &BodyView, b: &BodyView, skin: f64, out: &mut Vec<(u32, u32)>) {
+    let d = b.pos - a.pos;
+    if d.norm() > a.bounding_radius + b.bounding_radius + skin {
+        return;
+    }
+    // B's centre in A's frame; A's spheres near B's bounding sphere
+    let b_in_a = a.rot.transpose() * d;
+    let reach_a = b.bounding_radius + skin + a.grid.max_radius();
+    let rel = b.rot.transpose() * a.rot; // A frame -> B frame rotation
+    let a_in_b = b.rot.transpose() * (-d);
+    let reach_b = skin + a.grid.max_radius() + b.grid.max_radius();
+    a.grid.for_each_near(&b_in_a, reach_a, |i| {
+        let ca = a.centers[i as usize];
+        let ra = a.radii[i as usize];
+        if (ca - b_in_a).norm() > b.bounding_radius + ra + skin {
+            return;
+        }
+        let p = rel * ca + a_in_b; // sphere i in B's frame
+        b.grid.for_each_near(&p, reach_b, |j| {
+            let dist = (b.centers[j as usize] - p).norm();
+            if dist < ra + b.radii[j as usize] + skin {
+                out.push((i, j));
+            }
+        });
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_finds_every_sphere_brute_force_does() {
+        let centers: Vec<Vec3> = (0..200)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                Vec3::new(t.sin() * 3.0, (t * 1.3).cos() * 2.0, (t * 0.7).sin())
+            })
+            .collect();
+        let radii = vec![0.3; 200];
+        let g = ClumpGrid::new(&centers, &radii);
+        let p = Vec3::new(0.5, 0.2, 0.1);
+        let mut found = vec![];
+        g.for_each_near(&p, 1.0, |i| found.push(i));
+        for (i, c) in centers.iter().enumerate() {
+            if (c - p).norm() <= 1.0 {
+                assert!(found.contains(&(i as u32)), "missed {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn history_carries_over_matching_keys() {
+        let mk = |sa, sh| SpherePair {
+            a: 0,
+            b: 1,
+            sa,
+            sb: 0,
+            coeff: 0,
+            shear: Vec3::repeat(sh),
+            roll: Vec3::zeros(),
+        };
+        let old = vec![mk(1, 1.0), mk(3, 3.0)];
+        let mut new = vec![mk(0, 0.0), mk(3, 0.0), mk(4, 0.0)];
+        carry_history(&old, &mut new, |p| p.key(), |o, n| n.shear = o.shear);
+        assert_eq!(new[1].shear.x, 3.0);
+        assert_eq!(new[0].shear.x, 0.0);
+        assert_eq!(new[2].shear.x, 0.0);
+    }
+}

@@ -1,0 +1,4 @@
+//! Experiments: single-particle impacts (vs analytic Hertz), the hollow-cylinder repose test,
+//! and seeder mechanisms.
+
+pub mod impact;

@@ -1,0 +1,783 @@
+//! The world: Rapier's sets (one rigid body with one compound collider of balls per seed,
+//! colliders for machine meshes, the broad phase), the flat state arrays the contact loop and
+//! the integrator work on, the walls and the contact lists.
+
+pub mod factory;
+pub mod motion;
+pub mod stl;
+pub mod walls;
+
+use std::collections::BTreeSet;
+
+use nalgebra::{Matrix3, Translation3, UnitQuaternion};
+use rapier3d_f64::dynamics::{
+    IntegrationParameters, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+};
+use rapier3d_f64::geometry::{
+    BroadPhaseBvh, BroadPhasePairEvent, ColliderBuilder, ColliderHandle, ColliderSet, SharedShape,
+};
+use rapier3d_f64::parry::mass_properties::MassProperties;
+use rapier3d_f64::parry::math::{Pose, Vector as PVec};
+use serde::{Deserialize, Serialize};
+
+use crate::clump::ClumpModel;
+use crate::contact::law::RollingOptions;
+use crate::contact::neighbours::{BodyView, ClumpGrid, SpherePair, WallPair};
+use crate::error::{check_positive, check_range, Error, Result};
+use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
+use crate::Vec3;
+pub use motion::{Motion, WallPose};
+pub use walls::{Wall, WallShape, WallSpec};
+
+/// Contact-law options of a world (recorded with every run).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactOptions {
+    /// What the law does with an attractive damped normal force.
+    #[serde(default)]
+    pub attractive: AttractiveForce,
+    /// Rolling resistance.
+    #[serde(default)]
+    pub rolling: RollingOptions,
+    /// A run stops when an overlap exceeds this fraction of the smaller sphere radius.
+    #[serde(default = "default_max_overlap")]
+    pub max_overlap_fraction: f64,
+}
+
+fn default_max_overlap() -> f64 {
+    0.25
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        ContactOptions {
+            attractive: AttractiveForce::Clamp,
+            rolling: RollingOptions::default(),
+            max_overlap_fraction: default_max_overlap(),
+        }
+    }
+}
+
+/// A kind of seed: its clump and material, with the flat tables the contact loop uses.
+#[derive(Clone, Debug)]
+pub struct SeedType {
+    /// Name.
+    pub name: String,
+    /// The clump model (all spheres).
+    pub clump: ClumpModel,
+    /// Material index.
+    pub material: usize,
+    /// Offset of this type's surface spheres in the world's flat sphere table.
+    pub first_sphere: usize,
+    /// Number of surface spheres.
+    pub sphere_count: usize,
+    /// Grid of the surface spheres in the body frame.
+    pub grid: ClumpGrid,
+    /// Bounding radius about the centre of mass (m).
+    pub bounding_radius: f64,
+    /// Smallest principal inertia (kg m^2).
+    pub min_inertia: f64,
+    /// The Rapier compound shape of the surface balls, shared by every seed of the type.
+    pub shape: SharedShape,
+}
+
+/// Flat per-body state (structure of arrays); index = body id.
+#[derive(Clone, Debug, Default)]
+pub struct Bodies {
+    /// Seed type of each body.
+    pub seed_type: Vec<u32>,
+    /// Centre of mass (m).
+    pub pos: Vec<Vec3>,
+    /// Orientation (body -> world).
+    pub q: Vec<UnitQuaternion<f64>>,
+    /// Rotation matrix of `q`.
+    pub rot: Vec<Matrix3<f64>>,
+    /// Velocity (m/s).
+    pub vel: Vec<Vec3>,
+    /// Angular momentum, world frame (kg m^2/s).
+    pub ang_mom: Vec<Vec3>,
+    /// Angular velocity, world frame (rad/s).
+    pub omega: Vec<Vec3>,
+    /// Force accumulator (N).
+    pub force: Vec<Vec3>,
+    /// Torque accumulator (N m).
+    pub torque: Vec<Vec3>,
+    /// Mass (kg).
+    pub mass: Vec<f64>,
+    /// Principal inertia (kg m^2).
+    pub inertia: Vec<Vec3>,
+    /// False once a body has been removed (left the domain).
+    pub alive: Vec<bool>,
+    /// Position at the last neighbour-list rebuild.
+    pub ref_pos: Vec<Vec3>,
+    /// Orientation at the last rebuild.
+    pub ref_q: Vec<UnitQuaternion<f64>>,
+    /// The Rapier rigid body.
+    pub handle: Vec<RigidBodyHandle>,
+    /// The Rapier compound collider.
+    pub collider: Vec<ColliderHandle>,
+}
+
+/// Who owns a Rapier collider.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Owner {
+    Seed(u32),
+    Wall(u32),
+}
+
+/// Rapier's part: sets, broad phase and the candidate collider pairs it reports.
+struct RapierParts {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    broad_phase: BroadPhaseBvh,
+    params: IntegrationParameters,
+    events: Vec<BroadPhasePairEvent>,
+    candidates: BTreeSet<(u32, u32)>,
+    owners: Vec<Option<Owner>>,
+    removed: Vec<ColliderHandle>,
+    wall_colliders: Vec<Option<ColliderHandle>>,
+}
+
+/// The simulated world.
+pub struct World {
+    /// Gravity (m/s^2).
+    pub gravity: Vec3,
+    /// Time step (s).
+    pub dt: f64,
+    /// Verlet skin (m): pairs closer than this are listed; rebuild when any sphere may have moved half of it.
+    pub skin: f64,
+    /// Force-law options.
+    pub options: ContactOptions,
+    /// Materials.
+    pub materials: Vec<Material>,
+    interactions: Vec<Option<Interaction>>,
+    pub(crate) coeffs: Vec<PairCoefficients>,
+    /// Seed types.
+    pub seed_types: Vec<SeedType>,
+    /// Surface-sphere centres of all seed types, body frame (flat).
+    pub sphere_centers: Vec<Vec3>,
+    /// Surface-sphere radii (flat).
+    pub sphere_radii: Vec<f64>,
+    /// Body state.
+    pub bodies: Bodies,
+    /// Walls.
+    pub walls: Vec<Wall>,
+    /// Wall poses at the last rebuild.
+    wall_ref: Vec<WallPose>,
+    /// Current wall poses.
+    pub wall_pose: Vec<WallPose>,
+    rapier: RapierParts,
+    /// Sphere pairs of touching-or-near bodies (sorted by key).
+    pub pairs: Vec<SpherePair>,
+    /// Sphere-wall pairs (sorted by key).
+    pub wall_pairs: Vec<WallPair>,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Neighbour-list rebuilds so far.
+    pub rebuilds: u64,
+    /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
+    pub rebuild_every_step: bool,
+    pub(crate) lists_valid: bool,
+}
+
+fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
+    nalgebra::Isometry3::from_parts(Translation3::from(*pos), *q).into()
+}
+
+fn pvec(v: &Vec3) -> PVec {
+    PVec::new(v.x, v.y, v.z)
+}
+
+impl World {
+    /// An empty world with gravity -9.81 z, time step `dt` and skin `skin`.
+    pub fn new(dt: f64, skin: f64, options: ContactOptions) -> Result<Self> {
+        check_positive("time_step", dt)?;
+        check_positive("skin", skin)?;
+        check_range(
+            "max_overlap_fraction",
+            options.max_overlap_fraction,
+            0.0,
+            1.0,
+            false,
+            true,
+        )?;
+        check_range(
+            "rolling.viscous_ratio",
+            options.rolling.viscous_ratio,
+            0.0,
+            10.0,
+            true,
+            true,
+        )?;
+        let mut params = IntegrationParameters::default();
+        // Broad-phase change-detection margin is 0.04 * length_unit: keep it a fraction of the skin.
+        params.length_unit = skin;
+        params.normalized_prediction_distance = 1.0; // AABBs loosened by skin/2 each: pairs within one skin
+        Ok(World {
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            dt,
+            skin,
+            options,
+            materials: vec![],
+            interactions: vec![],
+            coeffs: vec![],
+            seed_types: vec![],
+            sphere_centers: vec![],
+            sphere_radii: vec![],
+            bodies: Bodies::default(),
+            walls: vec![],
+            wall_ref: vec![],
+            wall_pose: vec![],
+            rapier: RapierParts {
+                bodies: RigidBodySet::new(),
+                colliders: ColliderSet::new(),
+                broad_phase: BroadPhaseBvh::new(),
+                params,
+                events: vec![],
+                candidates: BTreeSet::new(),
+                owners: vec![],
+                removed: vec![],
+                wall_colliders: vec![],
+            },
+            pairs: vec![],
+            wall_pairs: vec![],
+            time: 0.0,
+            steps: 0,
+            rebuilds: 0,
+            rebuild_every_step: false,
+            lists_valid: false,
+        })
+    }
+
+    /// Add a material; returns its index. Names must be unique.
+    pub fn add_material(&mut self, m: Material) -> Result<usize> {
+        m.validate(&format!("materials.{}", m.name))?;
+        if self.material_index(&m.name).is_some() {
+            return Err(Error::invalid(format!(
+                "material `{}` defined twice",
+                m.name
+            )));
+        }
+        self.materials.push(m);
+        let n = self.materials.len();
+        let mut table = vec![None; n * n];
+        for i in 0..n - 1 {
+            for j in 0..n - 1 {
+                table[i * n + j] = self.interactions[i * (n - 1) + j].clone();
+            }
+        }
+        self.interactions = table;
+        self.refresh_coefficients();
+        Ok(n - 1)
+    }
+
+    /// Index of a material by name.
+    pub fn material_index(&self, name: &str) -> Option<usize> {
+        self.materials.iter().position(|m| m.name == name)
+    }
+
+    /// Set the interaction of two materials (both orders).
+    pub fn set_interaction(&mut self, it: Interaction) -> Result<()> {
+        it.validate(&format!("interactions.{}-{}", it.a, it.b))?;
+        let find = |n: &str| {
+            self.material_index(n)
+                .ok_or_else(|| Error::invalid(format!("interaction names unknown material `{n}`")))
+        };
+        let (a, b) = (find(&it.a)?, find(&it.b)?);
+        let n = self.materials.len();
+        self.interactions[a * n + b] = Some(it.clone());
+        self.interactions[b * n + a] = Some(it);
+        self.refresh_coefficients();
+        Ok(())
+    }
+
+    fn refresh_coefficients(&mut self) {
+        let n = self.materials.len();
+        let nothing = Interaction {
+            a: String::new(),
+            b: String::new(),
+            restitution: 1.0,
+            static_friction: 0.0,
+            rolling_friction: 0.0,
+        };
+        self.coeffs = (0..n * n)
+            .map(|k| {
+                let it = self.interactions[k].as_ref().unwrap_or(&nothing);
+                PairCoefficients::new(
+                    &self.materials[k / n],
+                    &self.materials[k % n],
+                    it,
+                    self.options.attractive,
+                )
+            })
+            .collect();
+    }
+
+    /// Coefficients of a material pair.
+    pub fn coefficients(&self, a: usize, b: usize) -> &PairCoefficients {
+        &self.coeffs[a * self.materials.len() + b]
+    }
+
+    /// Check that every pair of materials in use has an interaction.
+    fn check_interaction(&self, a: usize, b: usize) -> Result<()> {
+        if self.interactions[a * self.materials.len() + b].is_none() {
+            return Err(Error::invalid(format!(
+                "no interaction between `{}` and `{}`",
+                self.materials[a].name, self.materials[b].name
+            )));
+        }
+        Ok(())
+    }
+
+    /// Add a seed type from a clump model and a material name; returns its index.
+    pub fn add_seed_type(
+        &mut self,
+        name: &str,
+        clump: ClumpModel,
+        material: &str,
+    ) -> Result<usize> {
+        let mi = self.material_index(material).ok_or_else(|| {
+            Error::invalid(format!("seed type `{name}`: unknown material `{material}`"))
+        })?;
+        if clump.spheres.is_empty()
+            || !(clump.mass > 0.0)
+            || clump.principal_inertia.iter().any(|&i| !(i > 0.0))
+        {
+            return Err(Error::invalid(format!(
+                "seed type `{name}`: clump needs spheres, positive mass and inertia"
+            )));
+        }
+        let surf: Vec<_> = clump.surface_spheres().copied().collect();
+        let centers: Vec<Vec3> = surf.iter().map(|s| Vec3::from(s.center)).collect();
+        let radii: Vec<f64> = surf.iter().map(|s| s.radius).collect();
+        let balls: Vec<(Pose, SharedShape)> = surf
+            .iter()
+            .map(|s| {
+                (
+                    Pose::from_translation(PVec::new(s.center[0], s.center[1], s.center[2])),
+                    SharedShape::ball(s.radius),
+                )
+            })
+            .collect();
+        let t = SeedType {
+            name: name.into(),
+            material: mi,
+            first_sphere: self.sphere_centers.len(),
+            sphere_count: centers.len(),
+            grid: ClumpGrid::new(&centers, &radii),
+            bounding_radius: clump.bounding_radius(),
+            min_inertia: clump
+                .principal_inertia
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min),
+            shape: SharedShape::compound(balls),
+            clump,
+        };
+        self.sphere_centers.extend(centers);
+        self.sphere_radii.extend(radii);
+        self.seed_types.push(t);
+        Ok(self.seed_types.len() - 1)
+    }
+
+    /// Add a wall; meshes also get a Rapier collider for the broad phase. Returns its index.
+    pub fn add_wall(
+        &mut self,
+        name: &str,
+        shape: WallShape,
+        material: &str,
+        motion: Motion,
+    ) -> Result<usize> {
+        let mi = self.material_index(material).ok_or_else(|| {
+            Error::invalid(format!("wall `{name}`: unknown material `{material}`"))
+        })?;
+        motion.validate(&format!("walls.{name}.motion"))?;
+        let w = self.walls.len() as u32;
+        let handle = if let WallShape::Mesh(m) = &shape {
+            let h = self
+                .rapier
+                .colliders
+                .insert(ColliderBuilder::new(SharedShape::new((**m).clone())).density(0.0));
+            self.set_owner(h, Owner::Wall(w));
+            Some(h)
+        } else {
+            None
+        };
+        self.rapier.wall_colliders.push(handle);
+        let p = motion.pose(self.time);
+        self.walls.push(Wall {
+            name: name.into(),
+            shape,
+            material: mi,
+            motion,
+        });
+        self.wall_ref.push(p);
+        self.wall_pose.push(p);
+        self.lists_valid = false;
+        Ok(w as usize)
+    }
+
+    fn set_owner(&mut self, h: ColliderHandle, o: Owner) {
+        let i = h.into_raw_parts().0 as usize;
+        if self.rapier.owners.len() <= i {
+            self.rapier.owners.resize(i + 1, None);
+        }
+        self.rapier.owners[i] = Some(o);
+    }
+
+    /// Add a seed at `pos` with orientation `q`, velocity `vel` and angular velocity `omega`.
+    pub fn add_seed(
+        &mut self,
+        seed_type: usize,
+        pos: Vec3,
+        q: UnitQuaternion<f64>,
+        vel: Vec3,
+        omega: Vec3,
+    ) -> Result<usize> {
+        let t = self
+            .seed_types
+            .get(seed_type)
+            .ok_or_else(|| Error::invalid(format!("no seed type {seed_type}")))?;
+        for w in &self.walls {
+            self.check_interaction(t.material, w.material)?;
+        }
+        self.check_interaction(t.material, t.material)?;
+        let inertia = Vec3::from(t.clump.principal_inertia);
+        let mass = t.clump.mass;
+        let rb = RigidBodyBuilder::dynamic()
+            .pose(pose(&pos, &q))
+            .additional_mass_properties(MassProperties::new(PVec::ZERO, mass, pvec(&inertia)))
+            .build();
+        let shape = t.shape.clone();
+        let handle = self.rapier.bodies.insert(rb);
+        let collider = self.rapier.colliders.insert_with_parent(
+            ColliderBuilder::new(shape).density(0.0),
+            handle,
+            &mut self.rapier.bodies,
+        );
+        let id = self.bodies.pos.len();
+        self.set_owner(collider, Owner::Seed(id as u32));
+        let rot = q.to_rotation_matrix().into_inner();
+        let ang_mom = rot * inertia.component_mul(&(rot.transpose() * omega));
+        let b = &mut self.bodies;
+        b.seed_type.push(seed_type as u32);
+        b.pos.push(pos);
+        b.q.push(q);
+        b.rot.push(rot);
+        b.vel.push(vel);
+        b.ang_mom.push(ang_mom);
+        b.omega.push(omega);
+        b.force.push(Vec3::zeros());
+        b.torque.push(Vec3::zeros());
+        b.mass.push(mass);
+        b.inertia.push(inertia);
+        b.alive.push(true);
+        b.ref_pos.push(pos);
+        b.ref_q.push(q);
+        b.handle.push(handle);
+        b.collider.push(collider);
+        self.lists_valid = false;
+        Ok(id)
+    }
+
+    /// Remove a seed (it left the domain); its index stays reserved.
+    pub fn remove_seed(&mut self, i: usize) {
+        if !self.bodies.alive[i] {
+            return;
+        }
+        self.bodies.alive[i] = false;
+        let b = &mut self.rapier;
+        b.removed.push(self.bodies.collider[i]);
+        b.bodies.remove(
+            self.bodies.handle[i],
+            &mut Default::default(),
+            &mut b.colliders,
+            &mut Default::default(),
+            &mut Default::default(),
+            &mut Default::default(),
+            true,
+        );
+        self.lists_valid = false;
+    }
+
+    /// Number of seeds still in the world.
+    pub fn seed_count(&self) -> usize {
+        self.bodies.alive.iter().filter(|a| **a).count()
+    }
+
+    /// Ids of the seeds still in the world.
+    pub fn alive_seeds(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.bodies.alive.len()).filter(|&i| self.bodies.alive[i])
+    }
+
+    /// Surface spheres of seed `i` in world coordinates: (centre, radius).
+    pub fn seed_spheres(&self, i: usize) -> impl Iterator<Item = (Vec3, f64)> + '_ {
+        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
+        let (p, r) = (self.bodies.pos[i], self.bodies.rot[i]);
+        (t.first_sphere..t.first_sphere + t.sphere_count)
+            .map(move |k| (p + r * self.sphere_centers[k], self.sphere_radii[k]))
+    }
+
+    /// Translational plus rotational kinetic energy of all seeds (J).
+    pub fn kinetic_energy(&self) -> f64 {
+        let b = &self.bodies;
+        self.alive_seeds()
+            .map(|i| {
+                0.5 * b.mass[i] * b.vel[i].norm_squared() + 0.5 * b.ang_mom[i].dot(&b.omega[i])
+            })
+            .sum()
+    }
+
+    /// Smallest Rayleigh time step over the seed types' surface spheres (s).
+    pub fn rayleigh_time_step(&self) -> f64 {
+        self.seed_types
+            .iter()
+            .map(|t| {
+                crate::material::rayleigh_time_step(
+                    t.clump.min_radius(),
+                    &self.materials[t.material],
+                )
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A view of body `i` for the pair search.
+    fn view(&self, i: usize) -> BodyView<'_> {
+        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
+        let r = t.first_sphere..t.first_sphere + t.sphere_count;
+        BodyView {
+            pos: self.bodies.pos[i],
+            rot: self.bodies.rot[i],
+            centers: &self.sphere_centers[r.clone()],
+            radii: &self.sphere_radii[r],
+            grid: &t.grid,
+            bounding_radius: t.bounding_radius,
+        }
+    }
+
+    /// Whether some sphere may have moved more than half the skin since the last rebuild.
+    pub fn needs_rebuild(&self) -> bool {
+        if !self.lists_valid || self.rebuild_every_step {
+            return true;
+        }
+        let b = &self.bodies;
+        let mut body_max = 0.0f64;
+        for i in self.alive_seeds() {
+            let t = &self.seed_types[b.seed_type[i] as usize];
+            let d =
+                (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius;
+            body_max = body_max.max(d);
+        }
+        let mut wall_max = 0.0f64;
+        for (w, wall) in self.walls.iter().enumerate() {
+            if wall.motion.is_fixed() {
+                continue;
+            }
+            let (a, b) = (&self.wall_ref[w], &self.wall_pose[w]);
+            let d = (a.displacement - b.displacement).norm()
+                + a.rotation.angle_to(&b.rotation) * wall.shape.extent_about(&a.pivot);
+            wall_max = wall_max.max(d);
+        }
+        body_max + body_max.max(wall_max) > self.skin
+    }
+
+    /// Rebuild the sphere-pair and sphere-wall lists (Rapier broad phase -> candidate body pairs
+    /// -> sphere pairs within the skin), carrying the contact history over.
+    pub fn rebuild_lists(&mut self) {
+        self.sync_rapier();
+        let mut pairs = Vec::with_capacity(self.pairs.len() + 16);
+        let mut wall_pairs = Vec::with_capacity(self.wall_pairs.len() + 16);
+        let mut local = Vec::new();
+        let nmat = self.materials.len() as u32;
+        for &(c1, c2) in &self.rapier.candidates {
+            let (o1, o2) = (
+                self.rapier.owners[c1 as usize],
+                self.rapier.owners[c2 as usize],
+            );
+            match (o1, o2) {
+                (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => {
+                    let (a, b) = (a.min(b), a.max(b));
+                    local.clear();
+                    crate::contact::neighbours::sphere_pairs_within(
+                        &self.view(a as usize),
+                        &self.view(b as usize),
+                        self.skin,
+                        &mut local,
+                    );
+                    let (ta, tb) = (
+                        &self.seed_types[self.bodies.seed_type[a as usize] as usize],
+                        &self.seed_types[self.bodies.seed_type[b as usize] as usize],
+                    );
+                    let coeff = ta.material as u32 * nmat + tb.material as u32;
+                    pairs.extend(local.iter().map(|&(i, j)| SpherePair {
+                        a,
+                        b,
+                        sa: ta.first_sphere as u32 + i,
+                        sb: tb.first_sphere as u32 + j,
+                        coeff,
+                        shear: Vec3::zeros(),
+                        roll: Vec3::zeros(),
+                    }));
+                }
+                (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
+                | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => {
+                    self.wall_pairs_of(w as usize, s as usize, &mut wall_pairs);
+                }
+                _ => {}
+            }
+        }
+        for w in 0..self.walls.len() {
+            if matches!(self.walls[w].shape, WallShape::Mesh(_)) {
+                continue;
+            }
+            for i in 0..self.bodies.pos.len() {
+                if self.bodies.alive[i] {
+                    self.wall_pairs_of(w, i, &mut wall_pairs);
+                }
+            }
+        }
+        pairs.sort_unstable_by_key(|p| p.key());
+        wall_pairs.sort_unstable_by_key(|p| p.key());
+        let copy_hist = |o: &SpherePair, n: &mut SpherePair| {
+            n.shear = o.shear;
+            n.roll = o.roll;
+        };
+        crate::contact::neighbours::carry_history(&self.pairs, &mut pairs, |p| p.key(), copy_hist);
+        crate::contact::neighbours::carry_history(
+            &self.wall_pairs,
+            &mut wall_pairs,
+            |p| p.key(),
+            |o, n| {
+                n.shear = o.shear;
+                n.roll = o.roll;
+            },
+        );
+        self.pairs = pairs;
+        self.wall_pairs = wall_pairs;
+        let b = &mut self.bodies;
+        b.ref_pos.clone_from(&b.pos);
+        b.ref_q.clone_from(&b.q);
+        self.wall_ref.clone_from(&self.wall_pose);
+        self.rebuilds += 1;
+        self.lists_valid = true;
+    }
+
+    /// Push the sphere-wall pairs of seed `i` and wall `w` within the skin.
+    fn wall_pairs_of(&self, w: usize, i: usize, out: &mut Vec<WallPair>) {
+        let wall = &self.walls[w];
+        let pose = &self.wall_pose[w];
+        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
+        let reach = self.skin;
+        if !matches!(wall.shape, WallShape::Mesh(_))
+            && wall
+                .hit(pose, &self.bodies.pos[i], t.bounding_radius, reach)
+                .is_none()
+        {
+            // the whole body is farther than the skin; the plate test on the centre is not conclusive
+            if !matches!(
+                wall.shape,
+                WallShape::Plane {
+                    half_extents: Some(_),
+                    ..
+                }
+            ) {
+                return;
+            }
+        }
+        let coeff = (t.material * self.materials.len() + wall.material) as u32;
+        for (k, (x, r)) in self.seed_spheres(i).enumerate() {
+            if wall.hit(pose, &x, r, reach).is_some() {
+                out.push(WallPair {
+                    wall: w as u32,
+                    body: i as u32,
+                    sphere: (t.first_sphere + k) as u32,
+                    coeff,
+                    shear: Vec3::zeros(),
+                    roll: Vec3::zeros(),
+                });
+            }
+        }
+    }
+
+    /// Move Rapier's bodies and colliders to the current poses and update the broad phase.
+    fn sync_rapier(&mut self) {
+        let r = &mut self.rapier;
+        let mut moved: Vec<ColliderHandle> = Vec::with_capacity(self.bodies.pos.len() + 4);
+        for i in 0..self.bodies.pos.len() {
+            if !self.bodies.alive[i] {
+                continue;
+            }
+            let p = pose(&self.bodies.pos[i], &self.bodies.q[i]);
+            if let Some(rb) = r.bodies.get_mut(self.bodies.handle[i]) {
+                rb.set_position(p, false);
+            }
+            if let Some(c) = r.colliders.get_mut(self.bodies.collider[i]) {
+                c.set_position(p);
+            }
+            moved.push(self.bodies.collider[i]);
+        }
+        for (w, h) in r.wall_colliders.iter().enumerate() {
+            if let Some(h) = h {
+                let wp = &self.wall_pose[w];
+                let iso = nalgebra::Isometry3::from_parts(
+                    Translation3::from(wp.pivot_now() - wp.rotation * wp.pivot),
+                    wp.rotation,
+                );
+                if let Some(c) = r.colliders.get_mut(*h) {
+                    c.set_position(iso.into());
+                }
+                moved.push(*h);
+            }
+        }
+        let _ = r.colliders.take_modified();
+        r.events.clear();
+        r.broad_phase.update(
+            &r.params,
+            &r.colliders,
+            &r.bodies,
+            &moved,
+            &r.removed,
+            &mut r.events,
+        );
+        r.removed.clear();
+        for e in &r.events {
+            match e {
+                BroadPhasePairEvent::AddPair(p) => {
+                    let (a, b) = (
+                        p.collider1.into_raw_parts().0,
+                        p.collider2.into_raw_parts().0,
+                    );
+                    r.candidates.insert((a.min(b), a.max(b)));
+                }
+                BroadPhasePairEvent::DeletePair(p) => {
+                    let (a, b) = (
+                        p.collider1.into_raw_parts().0,
+                        p.collider2.into_raw_parts().0,
+                    );
+                    r.candidates.remove(&(a.min(b), a.max(b)));
+                }
+            }
+        }
+        // drop pairs whose collider is gone (removed seeds)
+        let owners = &r.owners;
+        let alive = &self.bodies.alive;
+        let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
+            Some(Owner::Seed(s)) => alive[s as usize],
+            Some(Owner::Wall(_)) => true,
+            None => false,
+        };
+        r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+    }
+
+    /// Number of candidate collider pairs the broad phase currently reports.
+    pub fn candidate_pairs(&self) -> usize {
+        self.rapier.candidates.len()
+    }
+
+    /// The Rapier rigid-body set (poses synchronised at every neighbour-list rebuild).
+    pub fn rapier_bodies(&self) -> &RigidBodySet {
+        &self.rapier.bodies
+    }
+}
