@@ -24,6 +24,33 @@ pub fn kick(
     *ang_mom += torque * h;
 }
 
+/// Half kick with constant-directional rolling resistance regularised per body: if the angular
+/// momentum after the other torques is no more than the rolling budget (the sum of
+/// mu_r R_r |F_n| over the body's contacts) can remove in this half step, the spin is stopped
+/// (L = 0: the torque never reverses a rotation, and holds a body at rest like static
+/// friction); otherwise the Eq 10 torques act in full. Without the hold, Eq 10 has no torque at
+/// w = 0 and a body at rest on two contacts creeps at w ~ T dt / I.
+#[allow(clippy::too_many_arguments)]
+pub fn kick_with_rolling(
+    vel: &mut Vec3,
+    ang_mom: &mut Vec3,
+    force: &Vec3,
+    torque: &Vec3,
+    rolling: &Vec3,
+    budget: f64,
+    inv_mass: f64,
+    gravity: &Vec3,
+    h: f64,
+) {
+    *vel += (force * inv_mass + gravity) * h;
+    let l1 = *ang_mom + torque * h;
+    if budget > 0.0 && l1.norm() <= budget * h {
+        *ang_mom = Vec3::zeros();
+    } else {
+        *ang_mom = l1 + rolling * h;
+    }
+}
+
 /// Drift: x += v dt, and the free rigid rotation over dt from world angular momentum `ang_mom`.
 pub fn drift(
     pos: &mut Vec3,

@@ -186,9 +186,9 @@ mod tests {
 
     #[test]
     fn rayleigh_step_of_peanut_sphere() {
-        // pi * 1e-3 * sqrt(1390/6e6) / (0.1631*0.4 + 0.8766) = 5.0786e-5 s
+        // pi * 1e-3 * sqrt(1390/6e6) / (0.1631*0.4 + 0.8766) = 5.07697e-5 s
         let t = rayleigh_time_step(1.0e-3, &Material::peanut());
-        assert!((t - 5.0786e-5).abs() < 1e-8, "{t}");
+        assert!((t - 5.07697e-5).abs() < 1e-9, "{t}");
     }
 
     #[test]

@@ -46,22 +46,13 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
 
 /// Half kick with the previous forces, then drift.
 fn first_half(world: &mut World) {
+    half_kick(world);
     let dt = world.dt;
-    let g = world.gravity;
     let b = &mut world.bodies;
     for i in 0..b.pos.len() {
         if !b.alive[i] {
             continue;
         }
-        integrate::kick(
-            &mut b.vel[i],
-            &mut b.ang_mom[i],
-            &b.force[i],
-            &b.torque[i],
-            1.0 / b.mass[i],
-            &g,
-            0.5 * dt,
-        );
         integrate::drift(
             &mut b.pos[i],
             &mut b.q[i],
@@ -77,21 +68,28 @@ fn first_half(world: &mut World) {
 
 /// Second half kick with the new forces.
 fn second_half(world: &mut World) {
-    let dt = world.dt;
+    half_kick(world);
+}
+
+/// Half a step of velocity and angular-momentum update from the accumulated forces.
+fn half_kick(world: &mut World) {
+    let h = 0.5 * world.dt;
     let g = world.gravity;
     let b = &mut world.bodies;
     for i in 0..b.pos.len() {
         if !b.alive[i] {
             continue;
         }
-        integrate::kick(
+        integrate::kick_with_rolling(
             &mut b.vel[i],
             &mut b.ang_mom[i],
             &b.force[i],
             &b.torque[i],
+            &b.rolling[i],
+            b.rolling_budget[i],
             1.0 / b.mass[i],
             &g,
-            0.5 * dt,
+            h,
         );
         b.omega[i] = integrate::angular_velocity(&b.rot[i], &b.inertia[i], &b.ang_mom[i]);
     }
@@ -102,6 +100,8 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     let b = &mut world.bodies;
     b.force.iter_mut().for_each(|f| *f = Vec3::zeros());
     b.torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+    b.rolling.iter_mut().for_each(|t| *t = Vec3::zeros());
+    b.rolling_budget.iter_mut().for_each(|t| *t = 0.0);
     let mut stats = StepStats::default();
     let mut worst: Option<(usize, f64, f64)> = None;
     seed_contacts(world, &mut stats, &mut worst);
@@ -173,6 +173,10 @@ fn seed_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
         b.force[bb] -= out.force;
         b.torque[a] += out.torque_a;
         b.torque[bb] += out.torque_b;
+        b.rolling[a] += out.rolling_a;
+        b.rolling[bb] += out.rolling_b;
+        b.rolling_budget[a] += out.rolling_limit_a;
+        b.rolling_budget[bb] += out.rolling_limit_b;
         stats.contacts += 1;
         stats.max_overlap = stats.max_overlap.max(delta);
         stats.max_normal_force = stats.max_normal_force.max(out.normal_force);
@@ -235,6 +239,8 @@ fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
         );
         b.force[i] += out.force;
         b.torque[i] += out.torque_a;
+        b.rolling[i] += out.rolling_a;
+        b.rolling_budget[i] += out.rolling_limit_a;
         stats.wall_contacts += 1;
         stats.max_overlap = stats.max_overlap.max(delta);
         stats.max_normal_force = stats.max_normal_force.max(out.normal_force);

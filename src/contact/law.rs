@@ -201,15 +201,15 @@ pub fn rolling_torque_limit(rolling_friction: f64, lever: f64, f_n: f64) -> f64 
     rolling_friction * lever * f_n.abs()
 }
 
-/// Eq 10 torque opposing the spin `w` with magnitude `limit`, regularised so that it never
-/// reverses the spin within one step: |T| <= I_dir |w| / dt (`inertia_dir` about w's axis).
-pub fn constant_torque(limit: f64, w: &Vec3, inertia_dir: f64, dt: f64) -> Vec3 {
+/// Eq 10 torque opposing the spin `w` with magnitude `limit` (zero when w = 0). The
+/// regularisation that keeps it from reversing a rotation within one step is applied per body
+/// by the integrator (`integrate::kick_with_rolling`), which sees all of a body's contacts.
+pub fn constant_torque(limit: f64, w: &Vec3) -> Vec3 {
     let wn = w.norm();
     if wn == 0.0 || limit == 0.0 {
         return Vec3::zeros();
     }
-    let mag = limit.min(inertia_dir * wn / dt);
-    -w * (mag / wn)
+    -w * (limit / wn)
 }
 
 /// Rolling stiffness k_r = 2.25 S_n mu_r^2 R_r^2 (Ai et al. 2011, Eq 20; Iwashita & Oda).
@@ -290,13 +290,11 @@ mod tests {
     }
 
     #[test]
-    fn constant_torque_is_regularised() {
+    fn constant_torque_opposes_spin_with_full_magnitude() {
         let w = Vec3::new(0.0, 2.0, 0.0);
-        let t = constant_torque(10.0, &w, 1e-6, 1e-3);
-        // the cap I |w| / dt = 2e-3 applies, opposite to w
-        assert!((t.y + 2e-3).abs() < 1e-15 && t.x == 0.0);
-        let t = constant_torque(1e-4, &w, 1e-6, 1e-3);
-        assert!((t.y + 1e-4).abs() < 1e-18);
+        let t = constant_torque(1e-4, &w);
+        assert!((t.y + 1e-4).abs() < 1e-18 && t.x == 0.0);
+        assert_eq!(constant_torque(1e-4, &Vec3::zeros()), Vec3::zeros());
     }
 
     #[test]
@@ -378,6 +376,14 @@ pub struct ContactOutput {
     pub torque_a: Vec3,
     /// Torque on b about its centre of mass (N m).
     pub torque_b: Vec3,
+    /// Constant-directional rolling torque on a (Eq 10), kept apart for the static hold.
+    pub rolling_a: Vec3,
+    /// Constant-directional rolling torque on b.
+    pub rolling_b: Vec3,
+    /// Eq 10's magnitude mu_r R_r |F_n| at this contact (N m): a's share of the holding budget.
+    pub rolling_limit_a: f64,
+    /// The same for b.
+    pub rolling_limit_b: f64,
     /// Normal force magnitude (N).
     pub normal_force: f64,
 }
@@ -435,31 +441,35 @@ pub fn contact_force(
         LeverArm::CentreOfMass => reduced(c.arm_a.norm(), lever_b),
     };
     let mu_r = p.rolling_friction;
+    let mut out = ContactOutput {
+        normal_force: f_n,
+        ..ContactOutput::default()
+    };
     match rolling.model {
         RollingModel::None => {}
         RollingModel::ConstantTorque => match rolling.direction {
             SpinDirection::Relative => {
+                let limit = rolling_torque_limit(mu_r, lever, f_n);
                 let w = c.w_a - c.w_b;
-                let t = constant_torque(
-                    rolling_torque_limit(mu_r, lever, f_n),
-                    &w,
-                    reduced(c.inertia_a, c.inertia_b),
-                    c.dt,
-                );
-                torque_a += t;
-                torque_b -= t;
+                let t = constant_torque(limit, &w);
+                out.rolling_a = t;
+                out.rolling_b = -t;
+                out.rolling_limit_a = limit;
+                out.rolling_limit_b = if wall { 0.0 } else { limit };
             }
             SpinDirection::OwnSpin => {
-                let own = |arm: f64, w: &Vec3, inertia: f64| {
+                let limit = |arm: f64| {
                     let l = match rolling.lever {
                         LeverArm::SphereRadius => c.r_eff,
                         LeverArm::CentreOfMass => arm,
                     };
-                    constant_torque(rolling_torque_limit(mu_r, l, f_n), w, inertia, c.dt)
+                    rolling_torque_limit(mu_r, l, f_n)
                 };
-                torque_a += own(c.arm_a.norm(), &c.w_a, c.inertia_a);
+                out.rolling_limit_a = limit(c.arm_a.norm());
+                out.rolling_a = constant_torque(out.rolling_limit_a, &c.w_a);
                 if !wall {
-                    torque_b += own(lever_b, &c.w_b, c.inertia_b);
+                    out.rolling_limit_b = limit(lever_b);
+                    out.rolling_b = constant_torque(out.rolling_limit_b, &c.w_b);
                 }
             }
         },
@@ -486,10 +496,8 @@ pub fn contact_force(
             torque_b -= t;
         }
     }
-    ContactOutput {
-        force,
-        torque_a,
-        torque_b,
-        normal_force: f_n,
-    }
+    out.force = force;
+    out.torque_a = torque_a;
+    out.torque_b = torque_b;
+    out
 }

@@ -100,8 +100,12 @@ pub struct Bodies {
     pub omega: Vec<Vec3>,
     /// Force accumulator (N).
     pub force: Vec<Vec3>,
-    /// Torque accumulator (N m).
+    /// Torque accumulator (N m), without the constant-directional rolling torques.
     pub torque: Vec<Vec3>,
+    /// Constant-directional rolling torque accumulator (N m).
+    pub rolling: Vec<Vec3>,
+    /// Rolling holding budget: sum of mu_r R_r |F_n| over the body's contacts (N m).
+    pub rolling_budget: Vec<f64>,
     /// Mass (kg).
     pub mass: Vec<f64>,
     /// Principal inertia (kg m^2).
@@ -471,6 +475,8 @@ impl World {
         b.omega.push(omega);
         b.force.push(Vec3::zeros());
         b.torque.push(Vec3::zeros());
+        b.rolling.push(Vec3::zeros());
+        b.rolling_budget.push(0.0);
         b.mass.push(mass);
         b.inertia.push(inertia);
         b.alive.push(true);
