@@ -19,5 +19,6 @@ pub mod contact;
 pub mod experiments;
 pub mod integrate;
 pub mod material;
+pub mod output;
 pub mod sim;
 pub mod world;
