@@ -202,3 +202,87 @@ mod tests {
         );
     }
 }
+
+/// How the time step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeStepRule {
+    /// `fraction` of the Rayleigh time step of the smallest sphere (the paper: 25 %).
+    Rayleigh,
+    /// `fraction` of the Hertz contact duration of the clump's own mass on its stiffest partner at
+    /// `impact_speed`: a sphere inside a clump never vibrates on its own, the body does.
+    ClumpHertz,
+    /// `fixed` seconds.
+    Fixed,
+}
+
+/// Time-step settings of an experiment.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeStepConfig {
+    /// The rule.
+    pub rule: TimeStepRule,
+    /// Fraction of the rule's reference time.
+    pub fraction: f64,
+    /// Impact speed for the Hertz durations (m/s).
+    pub impact_speed: f64,
+    /// Step for the `fixed` rule (s).
+    #[serde(default)]
+    pub fixed: f64,
+    /// Accept a step above the stability estimate.
+    #[serde(default)]
+    pub force: bool,
+}
+
+impl Default for TimeStepConfig {
+    fn default() -> Self {
+        TimeStepConfig {
+            rule: TimeStepRule::Rayleigh,
+            fraction: 0.25,
+            impact_speed: 2.0,
+            fixed: 0.0,
+            force: false,
+        }
+    }
+}
+
+/// Fraction of the clump Hertz contact duration above which a step is refused (unless forced):
+/// Verlet is stable below 2/omega ~ 0.64 t_c for one contact; several sphere contacts of one
+/// body pair act in parallel and raise omega, so one tenth keeps a wide margin.
+pub const STABILITY_FRACTION: f64 = 0.1;
+
+/// The time step of `cfg` and the stability estimate, for a clump of `mass` with smallest
+/// sphere radius `min_radius` of material `m` meeting a partner with equivalent modulus `youngs_eff`.
+pub fn choose_time_step(
+    cfg: &TimeStepConfig,
+    mass: f64,
+    min_radius: f64,
+    m: &Material,
+    youngs_eff: f64,
+) -> Result<(f64, f64)> {
+    check_positive("time_step.impact_speed", cfg.impact_speed)?;
+    let t_c = hertz_contact_time(mass, min_radius, youngs_eff, cfg.impact_speed);
+    let stable = STABILITY_FRACTION * t_c;
+    let dt = match cfg.rule {
+        TimeStepRule::Rayleigh => {
+            check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
+            cfg.fraction * rayleigh_time_step(min_radius, m)
+        }
+        TimeStepRule::ClumpHertz => {
+            check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
+            cfg.fraction * t_c
+        }
+        TimeStepRule::Fixed => {
+            check_positive("time_step.fixed", cfg.fixed)?;
+            cfg.fixed
+        }
+    };
+    if dt > stable && !cfg.force {
+        return Err(crate::Error::OutOfRange {
+            field: "time_step".into(),
+            value: format!("{dt:e} s"),
+            range: format!("<= {stable:e} s (stability estimate: {STABILITY_FRACTION} of the clump's Hertz contact time; set time_step.force = true to accept)"),
+        });
+    }
+    Ok((dt, stable))
+}

@@ -34,7 +34,11 @@ pub fn vtk_spheres(world: &World) -> String {
     for k in 0..pts.len() {
         let _ = writeln!(s, "1 {k}");
     }
-    let _ = writeln!(s, "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default", pts.len());
+    let _ = writeln!(
+        s,
+        "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default",
+        pts.len()
+    );
     for p in &pts {
         let _ = writeln!(s, "{:e}", p.1);
     }
@@ -56,14 +60,23 @@ pub fn wall_triangles(world: &World, far: f64) -> Vec<[Vec3; 3]> {
         let pose = &world.wall_pose[w];
         let mut local: Vec<[Vec3; 3]> = Vec::new();
         match &wall.shape {
-            WallShape::Plane { point, normal, half_extents } => {
+            WallShape::Plane {
+                point,
+                normal,
+                half_extents,
+            } => {
                 let (u, v) = crate::world::walls::plane_basis(normal);
                 let h = half_extents.unwrap_or([far, far]);
                 let c = |a: f64, b: f64| point + u * (a * h[0]) + v * (b * h[1]);
                 local.push([c(-1.0, -1.0), c(1.0, -1.0), c(1.0, 1.0)]);
                 local.push([c(-1.0, -1.0), c(1.0, 1.0), c(-1.0, 1.0)]);
             }
-            WallShape::CylinderInner { base, axis, radius, height } => {
+            WallShape::CylinderInner {
+                base,
+                axis,
+                radius,
+                height,
+            } => {
                 let (u, v) = crate::world::walls::plane_basis(axis);
                 let n = 48;
                 let ring = |k: usize, z: f64| {
@@ -71,7 +84,12 @@ pub fn wall_triangles(world: &World, far: f64) -> Vec<[Vec3; 3]> {
                     base + (u * t.cos() + v * t.sin()) * *radius + axis * z
                 };
                 for k in 0..n {
-                    let (a0, a1, b0, b1) = (ring(k, 0.0), ring(k + 1, 0.0), ring(k, *height), ring(k + 1, *height));
+                    let (a0, a1, b0, b1) = (
+                        ring(k, 0.0),
+                        ring(k + 1, 0.0),
+                        ring(k, *height),
+                        ring(k + 1, *height),
+                    );
                     local.push([a0, a1, b1]);
                     local.push([a0, b1, b0]);
                 }
@@ -115,14 +133,23 @@ impl VtkWriter {
     /// A writer into `dir` (created).
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        Ok(VtkWriter { dir: dir.to_path_buf(), frame: 0 })
+        Ok(VtkWriter {
+            dir: dir.to_path_buf(),
+            frame: 0,
+        })
     }
 
     /// Write the next frame.
     pub fn write(&mut self, world: &World) -> Result<()> {
         let f = self.frame;
-        write_atomic(&self.dir.join(format!("spheres_{f:05}.vtk")), vtk_spheres(world).as_bytes())?;
-        write_atomic(&self.dir.join(format!("walls_{f:05}.vtk")), vtk_walls(world, 0.2).as_bytes())?;
+        write_atomic(
+            &self.dir.join(format!("spheres_{f:05}.vtk")),
+            vtk_spheres(world).as_bytes(),
+        )?;
+        write_atomic(
+            &self.dir.join(format!("walls_{f:05}.vtk")),
+            vtk_walls(world, 0.2).as_bytes(),
+        )?;
         self.frame += 1;
         Ok(())
     }
@@ -154,12 +181,16 @@ impl TimeSeries {
     /// Create `path` with its header.
     pub fn create(path: &Path) -> Result<Self> {
         let f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-        Ok(TimeSeries { out: csv::Writer::from_writer(f) })
+        Ok(TimeSeries {
+            out: csv::Writer::from_writer(f),
+        })
     }
 
     /// Append a row.
     pub fn push(&mut self, row: &SeriesRow) -> Result<()> {
-        self.out.serialize(row).map_err(|e| Error::invalid(format!("time series: {e}")))?;
+        self.out
+            .serialize(row)
+            .map_err(|e| Error::invalid(format!("time series: {e}")))?;
         self.out.flush().map_err(|e| Error::io("time series", e))
     }
 }

@@ -2,3 +2,4 @@
 //! and seeder mechanisms.
 
 pub mod impact;
+pub mod repose;

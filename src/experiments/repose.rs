@@ -1,0 +1,486 @@
+//! The hollow-cylinder angle-of-repose test of the paper: a factory fills a hollow cylinder
+//! standing on a steel plate, the seeds settle, the cylinder is lifted, the seeds flow out into a
+//! pile, and the angle of repose is read off silhouettes of the pile (and cross-checked from the
+//! 3D surface).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::clump::ClumpModel;
+use crate::error::{check_positive, check_range, Error, Result};
+use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
+use crate::measure::{measure_pile, MeasureConfig, Measurement, PileSphere};
+use crate::output::{SeriesRow, TimeSeries, VtkWriter};
+use crate::sim;
+use crate::world::factory::{Factory, FactoryConfig, Region};
+use crate::world::{ContactOptions, Motion, WallShape, World};
+use crate::Vec3;
+
+/// Where the seed model comes from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ClumpSource {
+    /// The shipped peanut model with this many spheres (368, 607, 1176, 2823, 9772, or generated).
+    Peanut {
+        /// Number of spheres.
+        spheres: usize,
+    },
+    /// A clump model file (x, y, z, r per sphere in metres, body frame).
+    File {
+        /// Path of the CSV.
+        path: PathBuf,
+    },
+}
+
+/// The hollow cylinder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderConfig {
+    /// Inner diameter (m). Paper: 80 mm.
+    pub inner_diameter: f64,
+    /// Height (m). Paper: 150 mm.
+    pub height: f64,
+    /// Lift speed (m/s). Not given in the paper; 0.1 m/s fits its 2 s of simulated time.
+    pub lift_speed: f64,
+    /// How far the cylinder is lifted (m).
+    pub lift_height: f64,
+}
+
+/// When the pile counts as settled.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleConfig {
+    /// Mean kinetic energy per seed below which the seeds are at rest (J).
+    pub kinetic_energy_per_seed: f64,
+    /// Time cap of the filling-and-settling phase (s).
+    pub fill_cap: f64,
+    /// Time cap after the lift ends (s).
+    pub final_cap: f64,
+    /// How often the criteria are checked and the time series written (s). Paper: 0.01 s.
+    pub check_interval: f64,
+}
+
+/// The whole experiment (every field defaults to the paper's value or a documented choice).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReposeConfig {
+    /// Number of seeds. Paper: 450.
+    pub seeds: usize,
+    /// The seed model.
+    pub clump: ClumpSource,
+    /// Seed material (Table 1 density; Table 2 middle shear modulus and Poisson's ratio).
+    pub seed_material: Material,
+    /// Cylinder and plate material.
+    pub steel: Material,
+    /// Seed-seed interaction (calibrated optimum: mu_s 0.43, mu_r 0.50; e 0.6 Table 2 middle).
+    pub seed_seed: Interaction,
+    /// Seed-steel interaction (mu_r 0.12 calibrated; mu_s 0.53 and e 0.485 Table 2 middle).
+    pub seed_steel: Interaction,
+    /// The hollow cylinder.
+    pub cylinder: CylinderConfig,
+    /// Half size of the square steel plate (m).
+    pub plate_half_size: f64,
+    /// Factory creation rate (seeds/s). Paper: 2000.
+    pub factory_rate: f64,
+    /// Factory region: a vertical cylinder above the tube (base z, radius, height in m).
+    pub factory_region: Region,
+    /// Initial seed velocity (m/s).
+    pub factory_velocity: [f64; 3],
+    /// Time step.
+    pub time_step: TimeStepConfig,
+    /// Verlet skin as a fraction of the smallest surface-sphere radius.
+    pub skin_fraction: f64,
+    /// Contact-law options.
+    pub contact: ContactOptions,
+    /// Rest criteria.
+    pub settle: SettleConfig,
+    /// Interval of VTK frames (s); 0 for none.
+    pub vtk_interval: f64,
+    /// Angle measurement.
+    pub measure: MeasureConfig,
+    /// Random seed (factory positions and orientations).
+    pub seed: u64,
+}
+
+impl Default for ReposeConfig {
+    fn default() -> Self {
+        ReposeConfig {
+            seeds: 450,
+            clump: ClumpSource::Peanut { spheres: 1176 },
+            seed_material: Material::peanut(),
+            steel: Material::steel(),
+            seed_seed: Interaction {
+                a: "peanut".into(),
+                b: "peanut".into(),
+                restitution: 0.6,
+                static_friction: 0.43,
+                rolling_friction: 0.50,
+            },
+            seed_steel: Interaction {
+                a: "peanut".into(),
+                b: "steel".into(),
+                restitution: 0.485,
+                static_friction: 0.53,
+                rolling_friction: 0.12,
+            },
+            cylinder: CylinderConfig {
+                inner_diameter: 0.080,
+                height: 0.150,
+                lift_speed: 0.1,
+                lift_height: 0.15,
+            },
+            plate_half_size: 0.25,
+            factory_rate: 2000.0,
+            factory_region: Region::Cylinder {
+                base: [0.0, 0.0, 0.16],
+                radius: 0.028,
+                height: 0.08,
+            },
+            factory_velocity: [0.0, 0.0, -1.0],
+            time_step: TimeStepConfig::default(),
+            skin_fraction: 0.5,
+            contact: ContactOptions::default(),
+            settle: SettleConfig {
+                kinetic_energy_per_seed: 1.0e-8,
+                fill_cap: 3.0,
+                final_cap: 4.0,
+                check_interval: 0.01,
+            },
+            vtk_interval: 0.05,
+            measure: MeasureConfig::default(),
+            seed: 1,
+        }
+    }
+}
+
+impl ReposeConfig {
+    /// Read a TOML config (unknown fields are errors).
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let c: ReposeConfig =
+            toml::from_str(text).map_err(|e| Error::invalid(format!("repose config: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Check every field; errors name the field and its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        if self.seeds == 0 || self.seeds > 1_000_000 {
+            return Err(Error::OutOfRange {
+                field: "seeds".into(),
+                value: self.seeds.to_string(),
+                range: "[1, 1000000]".into(),
+            });
+        }
+        self.seed_material.validate("seed_material")?;
+        self.steel.validate("steel")?;
+        self.seed_seed.validate("seed_seed")?;
+        self.seed_steel.validate("seed_steel")?;
+        check_positive("cylinder.inner_diameter", self.cylinder.inner_diameter)?;
+        check_positive("cylinder.height", self.cylinder.height)?;
+        check_positive("cylinder.lift_speed", self.cylinder.lift_speed)?;
+        check_positive("cylinder.lift_height", self.cylinder.lift_height)?;
+        check_positive("plate_half_size", self.plate_half_size)?;
+        check_positive("factory_rate", self.factory_rate)?;
+        check_range("skin_fraction", self.skin_fraction, 0.0, 2.0, false, true)?;
+        check_positive(
+            "settle.kinetic_energy_per_seed",
+            self.settle.kinetic_energy_per_seed,
+        )?;
+        check_positive("settle.fill_cap", self.settle.fill_cap)?;
+        check_positive("settle.final_cap", self.settle.final_cap)?;
+        check_positive("settle.check_interval", self.settle.check_interval)?;
+        check_range(
+            "vtk_interval",
+            self.vtk_interval,
+            0.0,
+            f64::INFINITY,
+            true,
+            false,
+        )?;
+        self.measure.validate()
+    }
+}
+
+/// What a repose run reports.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReposeResult {
+    /// Angle of repose: mean over views and flanks (deg).
+    pub angle_deg: f64,
+    /// Standard deviation over views and flanks (deg).
+    pub angle_sd_deg: f64,
+    /// Mean of the two flanks per view (deg).
+    pub angles_by_view: Vec<f64>,
+    /// Cross-check from the 3D free surface (deg).
+    pub surface_angle_deg: f64,
+    /// Pile height (m).
+    pub pile_height_m: f64,
+    /// Pile base radius (m).
+    pub pile_base_radius_m: f64,
+    /// Seeds created.
+    pub seeds: usize,
+    /// Seeds that left the plate.
+    pub seeds_lost: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Time step (s).
+    pub time_step_s: f64,
+    /// Stability estimate of the step (s).
+    pub stable_time_step_s: f64,
+    /// Simulated time (s).
+    pub sim_time_s: f64,
+    /// Wall-clock time (s).
+    pub wall_time_s: f64,
+    /// Time the lift started (s).
+    pub lift_start_s: f64,
+    /// Whether the pile came to rest before the time cap.
+    pub settled: bool,
+    /// Spheres per seed (all, surface).
+    pub spheres: [usize; 2],
+    /// The contact options used (rolling model, lever arm, direction, attractive-force rule).
+    pub contact: ContactOptions,
+}
+
+/// Phases of the experiment, for progress reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Factory filling and settling in the cylinder.
+    Fill,
+    /// Cylinder rising.
+    Lift,
+    /// Pile coming to rest.
+    Settle,
+}
+
+/// A progress report: phase, simulated time, the phase's time cap, seeds.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Phase.
+    pub phase: Phase,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Simulated time at which the run will end at the latest (s).
+    pub end_at_most: f64,
+    /// Seeds in the world.
+    pub seeds: usize,
+    /// Mean kinetic energy per seed (J).
+    pub kinetic_energy_per_seed: f64,
+}
+
+/// Build the world of the experiment: materials, plate, cylinder, seed type.
+pub fn build_world(
+    cfg: &ReposeConfig,
+    clump: &ClumpModel,
+) -> Result<(World, usize, usize, f64, f64)> {
+    let youngs_eff = PairCoefficients::new(
+        &cfg.seed_material,
+        &cfg.steel,
+        &cfg.seed_steel,
+        cfg.contact.attractive,
+    )
+    .youngs_eff;
+    let (dt, stable) = choose_time_step(
+        &cfg.time_step,
+        clump.mass,
+        clump.min_radius(),
+        &cfg.seed_material,
+        youngs_eff,
+    )?;
+    let skin = cfg.skin_fraction * clump.min_radius();
+    let mut w = World::new(dt, skin, cfg.contact)?;
+    let seed_name = cfg.seed_material.name.clone();
+    w.add_material(cfg.seed_material.clone())?;
+    w.add_material(cfg.steel.clone())?;
+    w.set_interaction(cfg.seed_seed.clone())?;
+    w.set_interaction(cfg.seed_steel.clone())?;
+    let h = cfg.plate_half_size;
+    w.add_wall(
+        "plate",
+        WallShape::Plane {
+            point: Vec3::zeros(),
+            normal: Vec3::z(),
+            half_extents: Some([h, h]),
+        },
+        &cfg.steel.name,
+        Motion::fixed(),
+    )?;
+    let cyl = w.add_wall(
+        "cylinder",
+        WallShape::CylinderInner {
+            base: Vec3::zeros(),
+            axis: Vec3::z(),
+            radius: 0.5 * cfg.cylinder.inner_diameter,
+            height: cfg.cylinder.height,
+        },
+        &cfg.steel.name,
+        Motion::fixed(),
+    )?;
+    let st = w.add_seed_type("seed", clump.clone(), &seed_name)?;
+    Ok((w, st, cyl, dt, stable))
+}
+
+/// Remove seeds that fell off the plate; returns how many.
+fn remove_lost(w: &mut World, plate_half: f64) -> usize {
+    let lost: Vec<usize> = w
+        .alive_seeds()
+        .filter(|&i| {
+            let p = w.bodies.pos[i];
+            p.z < -0.02 || p.x.abs() > plate_half + 0.05 || p.y.abs() > plate_half + 0.05
+        })
+        .collect();
+    for &i in &lost {
+        w.remove_seed(i);
+    }
+    lost.len()
+}
+
+/// The pile as the measurement sees it: every surface sphere of every seed.
+pub fn pile_spheres(w: &World) -> Vec<PileSphere> {
+    w.alive_seeds()
+        .flat_map(|i| {
+            w.seed_spheres(i)
+                .map(|(x, r)| PileSphere {
+                    center: [x.x, x.y, x.z],
+                    radius: r,
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Run the experiment; writes VTK frames, `series.csv`, `pile.png` and `result.json` into
+/// `out_dir` when given. `progress` is called at every check.
+pub fn run_repose(
+    cfg: &ReposeConfig,
+    clump: &ClumpModel,
+    out_dir: Option<&Path>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(ReposeResult, Measurement)> {
+    cfg.validate()?;
+    let start = Instant::now();
+    let (mut w, st, cyl, dt, stable) = build_world(cfg, clump)?;
+    let fc = FactoryConfig {
+        region: cfg.factory_region.clone(),
+        rate: cfg.factory_rate,
+        total: cfg.seeds,
+        velocity: cfg.factory_velocity,
+        start: 0.0,
+        attempts: 20,
+    };
+    let mut factories = [Factory::new(fc, st, cfg.seed)?];
+    let mut vtk = match out_dir {
+        Some(d) if cfg.vtk_interval > 0.0 => Some(VtkWriter::new(&d.join("vtk"))?),
+        _ => None,
+    };
+    let mut series = match out_dir {
+        Some(d) => {
+            std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+            Some(TimeSeries::create(&d.join("series.csv"))?)
+        }
+        None => None,
+    };
+    let check_every = ((cfg.settle.check_interval / dt).round() as u64).max(1);
+    let vtk_every = ((cfg.vtk_interval / dt).round() as u64).max(1);
+    let lift_time = cfg.cylinder.lift_height / cfg.cylinder.lift_speed;
+    let mut phase = Phase::Fill;
+    let mut lift_start = f64::NAN;
+    let mut lost = 0;
+    let mut calm_checks = 0;
+    let mut settled = false;
+    loop {
+        let last = sim::step(&mut w, &mut factories)?;
+        if vtk.is_some() && w.steps % vtk_every == 0 {
+            vtk.as_mut().unwrap().write(&w)?;
+        }
+        if w.steps % check_every != 0 {
+            continue;
+        }
+        lost += remove_lost(&mut w, cfg.plate_half_size);
+        let n = w.seed_count().max(1);
+        let ke = w.kinetic_energy() / n as f64;
+        if let Some(s) = series.as_mut() {
+            s.push(&SeriesRow {
+                time_s: w.time,
+                kinetic_energy_j: ke * n as f64,
+                contacts: last.contacts,
+                wall_contacts: last.wall_contacts,
+                max_overlap_m: last.max_overlap,
+                seeds: w.seed_count(),
+            })?;
+        }
+        let calm = ke < cfg.settle.kinetic_energy_per_seed;
+        calm_checks = if calm { calm_checks + 1 } else { 0 };
+        let end_at_most = match phase {
+            Phase::Fill => cfg.settle.fill_cap + lift_time + cfg.settle.final_cap,
+            _ => lift_start + lift_time + cfg.settle.final_cap,
+        };
+        progress(&Progress {
+            phase,
+            time: w.time,
+            end_at_most,
+            seeds: w.seed_count(),
+            kinetic_energy_per_seed: ke,
+        });
+        match phase {
+            Phase::Fill => {
+                let filled = factories[0].done();
+                if (filled && calm_checks >= 3) || w.time >= cfg.settle.fill_cap {
+                    lift_start = w.time;
+                    w.walls[cyl].motion = Motion::translate(
+                        [0.0, 0.0, cfg.cylinder.lift_speed],
+                        w.time,
+                        w.time + lift_time,
+                    );
+                    phase = Phase::Lift;
+                }
+            }
+            Phase::Lift => {
+                if w.time >= lift_start + lift_time {
+                    phase = Phase::Settle;
+                }
+            }
+            Phase::Settle => {
+                if calm_checks >= 3 {
+                    settled = true;
+                    break;
+                }
+                if w.time >= lift_start + lift_time + cfg.settle.final_cap {
+                    break;
+                }
+            }
+        }
+    }
+    if let Some(v) = vtk.as_mut() {
+        v.write(&w)?;
+    }
+    let mut mcfg = cfg.measure.clone();
+    mcfg.plate_z_m = 0.0;
+    let m = measure_pile(&pile_spheres(&w), &mcfg)?;
+    let result = ReposeResult {
+        angle_deg: m.angle_deg,
+        angle_sd_deg: m.angle_sd_deg,
+        angles_by_view: m.angles_by_view.clone(),
+        surface_angle_deg: m.surface.angle_deg,
+        pile_height_m: m.pile_height_m,
+        pile_base_radius_m: m.pile_base_radius_m,
+        seeds: factories[0].created,
+        seeds_lost: lost,
+        steps: w.steps,
+        time_step_s: dt,
+        stable_time_step_s: stable,
+        sim_time_s: w.time,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        lift_start_s: lift_start,
+        settled,
+        spheres: [clump.spheres.len(), clump.surface_spheres().count()],
+        contact: cfg.contact,
+    };
+    if let Some(d) = out_dir {
+        crate::measure::write_picture(&d.join("pile.png"), &m)?;
+        let json =
+            serde_json::to_string_pretty(&result).map_err(|e| Error::invalid(e.to_string()))?;
+        crate::output::write_atomic(&d.join("result.json"), json.as_bytes())?;
+    }
+    Ok((result, m))
+}
