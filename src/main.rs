@@ -18,6 +18,8 @@ enum Command {
     Clump(cli::clump::Args),
     /// A single-sphere impact on a wall or a sphere, compared with Hertz theory.
     Impact(cli::impact::Args),
+    /// The hollow-cylinder angle-of-repose test.
+    Repose(cli::repose::Args),
     /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
     #[command(subcommand)]
     Doe(cli::doe::Command),
@@ -29,6 +31,7 @@ fn main() {
         Command::Clump(a) => cli::clump::run(a),
         Command::Doe(c) => cli::doe::run(c),
         Command::Impact(a) => cli::impact::run(a),
+        Command::Repose(a) => cli::repose::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -3,3 +3,4 @@
 pub mod clump;
 pub mod doe;
 pub mod impact;
+pub mod repose;
