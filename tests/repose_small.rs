@@ -55,7 +55,7 @@ fn higher_rolling_friction_gives_steeper_pile() {
 #[test]
 fn same_seed_same_angle() {
     let run = || {
-        run_repose(&small_repose(60), &chain_peanut(3), None, &mut |_| {})
+        run_repose(&small_repose(80), &chain_peanut(5), None, &mut |_| {})
             .unwrap()
             .0
     };
