@@ -62,8 +62,16 @@ pub fn check_range(
     lo_inclusive: bool,
     hi_inclusive: bool,
 ) -> Result<()> {
-    let above = if lo_inclusive { value >= lo } else { value > lo };
-    let below = if hi_inclusive { value <= hi } else { value < hi };
+    let above = if lo_inclusive {
+        value >= lo
+    } else {
+        value > lo
+    };
+    let below = if hi_inclusive {
+        value <= hi
+    } else {
+        value < hi
+    };
     if value.is_finite() && above && below {
         return Ok(());
     }
@@ -71,7 +79,11 @@ pub fn check_range(
     let h = if hi_inclusive { ']' } else { ')' };
     let fmt = |x: f64| {
         if x.is_infinite() {
-            if x > 0.0 { "inf".to_string() } else { "-inf".to_string() }
+            if x > 0.0 {
+                "inf".to_string()
+            } else {
+                "-inf".to_string()
+            }
         } else {
             format!("{x}")
         }
@@ -101,7 +113,10 @@ mod tests {
     fn range_message_names_field_and_range() {
         let e = check_range("poisson_ratio", 0.7, -1.0, 0.5, false, false).unwrap_err();
         let s = e.to_string();
-        assert!(s.contains("poisson_ratio") && s.contains("(-1, 0.5)"), "{s}");
+        assert!(
+            s.contains("poisson_ratio") && s.contains("(-1, 0.5)"),
+            "{s}"
+        );
         assert!(check_positive("radius", f64::NAN).is_err());
         assert!(check_non_negative("friction", 0.0).is_ok());
     }

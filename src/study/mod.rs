@@ -1,1 +1,3 @@
 //! Studies: designs of experiments, calibration campaigns, the closed loop.
+
+pub mod doe;
