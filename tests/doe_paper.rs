@@ -1,0 +1,493 @@
+//! The paper's own tables through the DOE library and CLI (docs/doe.md explains each figure).
+//!
+//! "Reproduced to the printed digit" means: the computed value rounds to the printed value at
+//! the printed number of decimals (|computed - printed| <= half a unit in the last printed place).
+
+use clumpdem::study::doe::{
+    self, optimise, Coding, Columns, DesignData, DesignKind, Fit, Polynomial, ScreeningFit,
+    SurfaceFit,
+};
+use std::collections::BTreeMap;
+use std::process::Command;
+
+const PAPER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/paper");
+
+fn asset(name: &str) -> String {
+    format!("{PAPER}/{name}")
+}
+
+fn load(name: &str) -> DesignData {
+    DesignData::from_csv(asset(name), &Columns::default()).unwrap()
+}
+
+/// Rows of a CSV as maps column -> cell text (printed values keep their digits).
+fn printed(name: &str) -> Vec<BTreeMap<String, String>> {
+    let mut r = csv::Reader::from_path(asset(name)).unwrap();
+    let h = r.headers().unwrap().clone();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            h.iter()
+                .zip(rec.iter())
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+/// Does `value` round to the printed text `p` at its number of decimals?
+fn rounds_to(value: f64, p: &str) -> bool {
+    let decimals = p.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    let printed: f64 = p.parse().unwrap();
+    (value - printed).abs() <= 0.5 * 10f64.powi(-decimals) + 1e-9
+}
+
+fn assert_rounds_to(what: &str, value: f64, p: &str) {
+    assert!(rounds_to(value, p), "{what}: computed {value}, printed {p}");
+}
+
+fn screening(name: &str) -> ScreeningFit {
+    match doe::fit_design(DesignKind::PlackettBurman, &load(name)).unwrap() {
+        Fit::Screening(f) => f,
+        Fit::Surface(_) => unreachable!(),
+    }
+}
+
+fn surface(name: &str) -> SurfaceFit {
+    match doe::fit_design(DesignKind::BoxBehnken, &load(name)).unwrap() {
+        Fit::Surface(f) => f,
+        Fit::Screening(_) => unreachable!(),
+    }
+}
+
+/// Table 4 as printed: least-squares effects (mean at +1 minus mean at -1), exact.
+#[test]
+fn table4_least_squares_effects_and_ranks() {
+    let f = screening("table4_pb_runs.csv");
+    let expect = [
+        ("A", 0.3),
+        ("B", -0.09),
+        ("C", 0.06),
+        ("D", 1.18 / 3.0),
+        ("E", 7.75 / 3.0),
+        ("F", 1.12 / 3.0),
+        ("G", 0.55),
+        ("H", 2.89 / 3.0),
+    ];
+    for (k, v) in expect {
+        assert!((f.effects[k] - v).abs() < 1e-9, "{k}: {}", f.effects[k]);
+        // SS = N effect^2 / 4 for a balanced two-level column
+        assert!((f.sum_of_squares[k] - 3.0 * v * v).abs() < 1e-9);
+    }
+    assert!((f.total_ss - 29.981266666).abs() < 1e-6);
+    assert_eq!(f.error_df, 3, "12 runs - 1 - 8 factors = 3 dummy columns");
+    // the ranks of Table 5 are reproduced exactly
+    for row in printed("table5_pb_significance_reported.csv") {
+        assert_eq!(
+            f.rank[&row["factor"]].to_string(),
+            row["rank"],
+            "{}",
+            row["factor"]
+        );
+    }
+    assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+    // t and p with 3 error d.o.f.: only E is significant at 5 %
+    let p = f.p.as_ref().unwrap();
+    assert!((p["E"] - 0.0413).abs() < 5e-5, "{}", p["E"]);
+    assert!(p.iter().filter(|(_, &v)| v < 0.05).count() == 1);
+}
+
+/// Table 5's effects, mean squares and contributions are NOT those of Table 4 as printed:
+/// each printed effect differs from the least-squares one by 0.013-0.02.
+#[test]
+fn table5_differs_from_table4_as_printed() {
+    let f = screening("table4_pb_runs.csv");
+    let rows = printed("table5_pb_significance_reported.csv");
+    let mut mismatched = 0;
+    for row in &rows {
+        let k = &row["factor"];
+        let d = (f.effects[k] - row["effect"].parse::<f64>().unwrap()).abs();
+        assert!(d < 0.021, "{k}: off by {d}");
+        if !rounds_to(f.effects[k], &row["effect"]) {
+            mismatched += 1;
+        }
+    }
+    assert_eq!(
+        mismatched, 8,
+        "no printed effect is reproduced from the printed Table 4"
+    );
+    assert!((f.contribution_pct["E"] - 66.778).abs() < 1e-3);
+}
+
+/// With run 6 at 26.93 deg instead of the printed 26.83 (a one-digit misprint), Table 4
+/// reproduces every printed figure of Table 5: effect, mean square, contribution %, rank.
+#[test]
+fn table5_reproduced_with_run6_at_26_93() {
+    let f = screening("table4_pb_runs_run6_26.93.csv");
+    for row in printed("table5_pb_significance_reported.csv") {
+        let k = &row["factor"];
+        assert_rounds_to(&format!("{k} effect"), f.effects[k], &row["effect"]);
+        assert_rounds_to(&format!("{k} MS"), f.sum_of_squares[k], &row["mean_square"]);
+        assert_rounds_to(
+            &format!("{k} %"),
+            f.contribution_pct[k],
+            &row["influence_ratio_pct"],
+        );
+        assert_eq!(f.rank[k].to_string(), row["rank"]);
+    }
+    // the file differs from the printed Table 4 in that one cell only
+    let (a, b) = (
+        load("table4_pb_runs.csv"),
+        load("table4_pb_runs_run6_26.93.csv"),
+    );
+    assert_eq!(a.x, b.x);
+    let diff: Vec<usize> = (0..12).filter(|&i| a.y[i] != b.y[i]).collect();
+    assert_eq!(diff, [5]);
+    assert_eq!((a.y[5], b.y[5]), (26.83, 26.93));
+}
+
+fn term_key(printed: &str) -> String {
+    match printed {
+        "EG" => "E*G".into(),
+        "EH" => "E*H".into(),
+        "GH" => "G*H".into(),
+        t if t.ends_with('2') => format!("{}^2", &t[..1]),
+        t => t.into(),
+    }
+}
+
+/// Round half to even at `d` decimals, on the decimal value (float noise removed first).
+fn round_half_even(x: f64, d: i32) -> f64 {
+    let s = (x * 10f64.powi(d) * 1e6).round() / 1e6;
+    let r = if (s - s.trunc()).abs() == 0.5 {
+        if s.trunc() as i64 % 2 == 0 {
+            s.trunc()
+        } else {
+            s.trunc() + s.signum()
+        }
+    } else {
+        s.round()
+    };
+    r / 10f64.powi(d)
+}
+
+/// The corrected Table 7 gives Eq 11 and every figure of Table 8 to the printed digit.
+#[test]
+fn table7_corrected_reproduces_eq11_and_table8() {
+    let f = surface("table7_bbd_runs_corrected.csv");
+    assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+    for row in printed("table8_eq11_reported.csv") {
+        let t = row["term"].as_str();
+        let key = match t {
+            "intercept" => "intercept".to_string(),
+            "model" | "residual" | "lack_of_fit" | "pure_error" => t.to_string(),
+            _ => term_key(t),
+        };
+        let c = &row["coefficient_eq11"];
+        if !c.is_empty() {
+            let b = f.coefficients[&key];
+            if key == "E*G" {
+                // 1.505 exactly: a tie at two decimals, printed 1.50 (half to even)
+                assert!((b - 1.505).abs() < 1e-9, "{b}");
+                assert_eq!(round_half_even(b, 2), 1.50);
+            } else {
+                assert_rounds_to(&format!("coefficient {key}"), b, c);
+            }
+        }
+        if key == "intercept" {
+            continue;
+        }
+        let a = &f.anova[&key];
+        assert_eq!(a.df.to_string(), row["df"], "{key} df");
+        assert_rounds_to(&format!("{key} MS"), a.ms.unwrap(), &row["mean_square"]);
+        if !row["F"].is_empty() {
+            assert_rounds_to(&format!("{key} F"), a.f.unwrap(), &row["F"]);
+        }
+        match row["p"].as_str() {
+            "" => assert!(a.p.is_none()),
+            "0.0000" => assert!(a.p.unwrap() < 1e-4, "{key}: printed <0.0001"),
+            p => assert_rounds_to(&format!("{key} p"), a.p.unwrap(), p),
+        }
+    }
+    assert_eq!(f.anova["cor_total"].df, 16);
+    assert_rounds_to("R^2", f.r_squared, "0.9686");
+    assert_rounds_to("CV %", f.cv_pct, "2.92");
+    // not printed in the paper; our values, to guard against regressions
+    assert!((f.adj_r_squared - 0.928202).abs() < 1e-6);
+    assert!((f.pred_r_squared.unwrap() - 0.748598).abs() < 1e-6);
+    assert!((f.adeq_precision - 18.5603).abs() < 1e-4);
+}
+
+/// Table 7 as printed is not a Box-Behnken design: runs 12 and 16 are one point, one is missing.
+#[test]
+fn table7_as_printed_draws_design_warnings() {
+    let f = surface("table7_bbd_runs_as_printed.csv");
+    let w = f.warnings.join("\n");
+    assert!(
+        w.contains("duplicated point: runs 12 and 16 are the same point (E=1, G=-1, H=0)"),
+        "{w}"
+    );
+    assert!(
+        w.contains("missing point: no run at (E=1, G=1, H=0)"),
+        "{w}"
+    );
+    assert!(
+        w.contains("unbalanced levels: factor G has 5 runs at -1 and 3 at +1"),
+        "{w}"
+    );
+    // and it does not give Table 8: E's mean square is 3.27, not 14.07
+    assert!(!rounds_to(f.anova["E"].ms.unwrap(), "14.07"));
+}
+
+fn eq11() -> Polynomial {
+    let f: Vec<String> = ["E", "G", "H"].iter().map(|s| s.to_string()).collect();
+    let rows = printed("table8_eq11_reported.csv");
+    let pairs: Vec<(String, f64)> = rows
+        .iter()
+        .filter(|r| !r["coefficient_eq11"].is_empty())
+        .map(|r| (r["term"].clone(), r["coefficient_eq11"].parse().unwrap()))
+        .collect();
+    Polynomial::from_named(&f, &pairs).unwrap()
+}
+
+fn table3() -> Coding {
+    Coding::from_csv(asset("table3_bbd_levels.csv")).unwrap()
+}
+
+/// The paper's optimum (0.43, 0.50, 0.12) codes to (-1/3, 0.75, -5/6) through Table 3 and
+/// Eq 11 predicts 25.79 deg there, not the 24.57 deg target.
+#[test]
+fn paper_optimum_on_eq11() {
+    let x = table3().to_coded(&[0.43, 0.50, 0.12]);
+    for (a, b) in x.iter().zip([-1.0 / 3.0, 0.75, -5.0 / 6.0]) {
+        assert!((a - b).abs() < 1e-12, "{x:?}");
+    }
+    let on_eq11 = eq11().eval(&x);
+    assert!((on_eq11 - 25.7946).abs() < 1e-4, "{on_eq11}");
+    let fitted = surface("table7_bbd_runs_corrected.csv").model.eval(&x);
+    assert!((fitted - 25.7878).abs() < 1e-4, "{fitted}");
+}
+
+/// The 24.57 deg solution set of the fitted model in the design box.
+#[test]
+fn target_solution_set_on_fitted_model() {
+    let model = surface("table7_bbd_runs_corrected.csv").model;
+    let bx = optimise::CodedBox::unit(3);
+    let coding = table3();
+    let sol = optimise::solve_target(&model, 24.57, &bx, &bx.centre(), Some(&coding), 101).unwrap();
+    assert!(sol.reachable && sol.samples > 1000);
+    let set = optimise::level_set(&model, 24.57, &bx, 101);
+    for p in &set.points {
+        assert!((model.eval(p) - 24.57).abs() < 1e-9);
+        assert!(p.iter().all(|v| v.abs() <= 1.0));
+    }
+    // H is pinned to its low end; E and G range widely
+    let h = sol.extent_coded["H"];
+    assert!(
+        (h[0] + 1.0).abs() < 1e-9 && (h[1] + 0.5707).abs() < 2e-3,
+        "{h:?}"
+    );
+    assert!((sol.extent_coded["E"][0] + 0.7352).abs() < 2e-3);
+    let n = sol.nearest.as_ref().unwrap();
+    assert!((n.predicted - 24.57).abs() < 1e-9);
+    let d = n.distance_coded.unwrap();
+    let dmin = set
+        .points
+        .iter()
+        .map(|p| p.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        d <= dmin + 1e-12 && d > dmin - 0.01,
+        "refined {d} vs sampled {dmin}"
+    );
+    assert!((n.coded["H"] + 0.8935).abs() < 2e-3, "{:?}", n.coded);
+    let act = n.actual.as_ref().unwrap();
+    assert!((act["E"] - 0.4522).abs() < 5e-4 && (act["H"] - 0.1164).abs() < 5e-4);
+}
+
+// ---- command line ----
+
+fn clumpdem(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_clumpdem"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = clumpdem(args);
+    assert!(ok, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+#[test]
+fn cli_fit_bbd_json() {
+    let data = asset("table7_bbd_runs_corrected.csv");
+    let v = json(&["doe", "fit", "--design", "bbd", "--data", &data, "--json"]);
+    assert!((v["coefficients"]["intercept"].as_f64().unwrap() - 29.104).abs() < 1e-9);
+    assert!((v["coefficients"]["H^2"].as_f64().unwrap() + 3.632).abs() < 1e-9);
+    assert!((v["anova"]["lack_of_fit"]["p"].as_f64().unwrap() - 0.4545).abs() < 5e-5);
+    assert_eq!(v["anova"]["pure_error"]["df"], 4);
+    for k in [
+        "r_squared",
+        "adj_r_squared",
+        "pred_r_squared",
+        "cv_pct",
+        "adeq_precision",
+    ] {
+        assert!(v[k].is_f64(), "{k}");
+    }
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 0);
+    let printed = asset("table7_bbd_runs_as_printed.csv");
+    let v = json(&[
+        "doe", "fit", "--design", "bbd", "--data", &printed, "--json",
+    ]);
+    let w = v["warnings"].to_string();
+    assert!(
+        w.contains("runs 12 and 16") && w.contains("missing point"),
+        "{w}"
+    );
+}
+
+#[test]
+fn cli_fit_pb_json_with_factor_subset() {
+    let data = asset("table4_pb_runs.csv");
+    let v = json(&[
+        "doe",
+        "fit",
+        "--design",
+        "pb",
+        "--data",
+        &data,
+        "--response",
+        "angle_deg",
+        "--json",
+    ]);
+    assert!((v["effects"]["E"].as_f64().unwrap() - 2.58333).abs() < 1e-5);
+    assert_eq!(v["rank"]["H"], 2);
+    assert_eq!(v["error_df"], 3);
+    assert!(v["p"]["E"].is_f64() && v["contribution_pct"]["G"].is_f64());
+    let v = json(&[
+        "doe",
+        "fit",
+        "--design",
+        "pb",
+        "--data",
+        &data,
+        "--factors",
+        "E,G,H",
+        "--json",
+    ]);
+    assert_eq!(v["error_df"], 8);
+    assert!(v["effects"].get("A").is_none());
+}
+
+#[test]
+fn cli_optimise_json() {
+    let data = asset("table7_bbd_runs_corrected.csv");
+    let levels = asset("table3_bbd_levels.csv");
+    let v = json(&[
+        "doe",
+        "optimise",
+        "--data",
+        &data,
+        "--target",
+        "24.57",
+        "--levels",
+        &levels,
+        "--evaluate",
+        "E=0.43,G=0.50,H=0.12",
+        "--json",
+    ]);
+    let s = &v["solution"];
+    assert_eq!(s["reachable"], true);
+    assert!((s["nearest"]["predicted"].as_f64().unwrap() - 24.57).abs() < 1e-9);
+    assert!((s["extent_actual"]["H"][0].as_f64().unwrap() - 0.11).abs() < 1e-9);
+    let e = &v["evaluations"][0];
+    assert!((e["predicted"].as_f64().unwrap() - 25.7878).abs() < 1e-4);
+    assert!((e["coded"]["G"].as_f64().unwrap() - 0.75).abs() < 1e-12);
+    let eq11 = asset("table8_eq11_reported.csv");
+    let v = json(&[
+        "doe",
+        "optimise",
+        "--model",
+        &eq11,
+        "--target",
+        "24.57",
+        "--levels",
+        &levels,
+        "--evaluate",
+        "E=0.43,G=0.50,H=0.12",
+        "--json",
+    ]);
+    assert!((v["evaluations"][0]["predicted"].as_f64().unwrap() - 25.7946).abs() < 1e-4);
+    let v = json(&[
+        "doe", "optimise", "--model", &eq11, "--target", "40", "--json",
+    ]);
+    assert_eq!(v["solution"]["reachable"], false);
+    assert!(v["warnings"]
+        .to_string()
+        .contains("outside the model's range"));
+}
+
+/// Bad data: the error names the line (run) and column, and nothing is printed on stdout.
+#[test]
+fn cli_bad_input_is_named() {
+    let dir = std::env::temp_dir().join(format!("clumpdem-doe-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = std::fs::read_to_string(asset("table7_bbd_runs_corrected.csv")).unwrap();
+    let cases: Vec<(&str, String, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "missing",
+            good.replace("5,0,-1,1,25.36", "5,0,,1,25.36"),
+            vec![],
+            vec!["line 6 (run 5)", "column \"G\"", "missing"],
+        ),
+        (
+            "nonnum",
+            good.replace("9,0,1,-1,24.85", "9,0,1,-1,abc"),
+            vec![],
+            vec![
+                "line 10 (run 9)",
+                "column \"angle_deg\"",
+                "\"abc\" is not a number",
+            ],
+        ),
+        (
+            "noresp",
+            good.clone(),
+            vec!["--response", "angle"],
+            vec!["no column \"angle\""],
+        ),
+        (
+            "few",
+            good.lines().take(8).collect::<Vec<_>>().join("\n"),
+            vec![],
+            vec!["7 runs cannot fit 10 model terms"],
+        ),
+        (
+            "range",
+            good.replace("13,0,1,1,26.27", "13,0,1.5,1,26.27"),
+            vec![],
+            vec!["line 14 (run 13)", "column \"G\"", "1.5", "[-1, 1]"],
+        ),
+    ];
+    for (name, text, extra, expect) in cases {
+        let p = dir.join(format!("{name}.csv"));
+        std::fs::write(&p, text).unwrap();
+        let ps = p.display().to_string();
+        let mut args = vec!["doe", "fit", "--design", "bbd", "--data", &ps, "--json"];
+        args.extend(extra);
+        let (ok, out, err) = clumpdem(&args);
+        assert!(!ok && out.is_empty(), "{name}: {out}");
+        for e in expect {
+            assert!(err.contains(e), "{name}: expected {e:?} in {err}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
