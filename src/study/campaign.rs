@@ -1,0 +1,701 @@
+//! Campaigns: every design point run with replicates, a few at a time, each finished run
+//! appended to a CSV at once, resumable after an interruption.
+//!
+//! The CSV has the columns `run, replicate, seed, <factors...>, <responses...>, wall_time_s`,
+//! one row per finished `(run, replicate)`, in completion order, each row written with a single
+//! `write` and flushed. On restart the file is read back: finished pairs are skipped, a
+//! truncated last line (process killed mid-write) is cut off, and rows that do not belong to this
+//! campaign (other columns, other factor values, other seeds, a pair twice) are an error, so a
+//! finished run is never lost or repeated. The seed of a `(run, replicate)` depends only on the
+//! campaign seed, so results do not depend on the order or number of threads.
+
+use crate::{Error, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// A design point: a run id and actual factor values (in a fixed order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Run id (unique within a campaign).
+    pub run: u32,
+    /// `(factor, actual value)` pairs; every point of a campaign has the same factors in order.
+    pub factors: Vec<(String, f64)>,
+}
+
+impl Point {
+    /// A point from a run id and `(name, value)` pairs.
+    pub fn new(run: u32, factors: Vec<(String, f64)>) -> Self {
+        Point { run, factors }
+    }
+
+    /// Value of a factor.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.factors.iter().find(|(n, _)| n == name).map(|p| p.1)
+    }
+
+    /// Factor names in order.
+    pub fn names(&self) -> Vec<String> {
+        self.factors.iter().map(|p| p.0.clone()).collect()
+    }
+}
+
+/// The responses of one run, keyed by name (must be the campaign's `responses`).
+pub type Response = BTreeMap<String, f64>;
+
+/// How to run a campaign.
+#[derive(Debug, Clone)]
+pub struct CampaignConfig {
+    /// Replicates per point (the paper repeats each run three times).
+    pub replicates: u32,
+    /// Campaign seed; each run's seed is derived from it by [`run_seed`].
+    pub seed: u64,
+    /// Runs at a time (worker threads).
+    pub threads: usize,
+    /// Response names, in CSV column order.
+    pub responses: Vec<String>,
+    /// Show a progress bar (only ever on a terminal).
+    pub progress: bool,
+    /// Go on with the other runs after a failure (the campaign still ends in an error).
+    pub keep_going: bool,
+    /// When set, no new run starts; runs in flight finish and are saved.
+    pub stop: Option<Arc<AtomicBool>>,
+}
+
+impl Default for CampaignConfig {
+    fn default() -> Self {
+        CampaignConfig {
+            replicates: 3,
+            seed: 0,
+            threads: 2,
+            responses: vec!["angle_deg".into()],
+            progress: true,
+            keep_going: false,
+            stop: None,
+        }
+    }
+}
+
+/// One finished run, as in the CSV.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Record {
+    /// Run id.
+    pub run: u32,
+    /// Replicate index, from 0.
+    pub replicate: u32,
+    /// The seed the run was given.
+    pub seed: u64,
+    /// Factor values, in the campaign's order.
+    pub factors: Vec<f64>,
+    /// Response values, in the campaign's order.
+    pub responses: Vec<f64>,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
+}
+
+/// What a campaign call did.
+#[derive(Debug, Clone)]
+pub struct CampaignOutcome {
+    /// All finished runs (from the CSV and from this call), sorted by (run, replicate).
+    pub records: Vec<Record>,
+    /// Runs found already finished in the CSV.
+    pub resumed: usize,
+    /// Runs finished by this call.
+    pub ran: usize,
+    /// Whether every (point, replicate) is finished.
+    pub complete: bool,
+    /// Notes (e.g. a truncated last line that was cut off).
+    pub notes: Vec<String>,
+}
+
+impl CampaignOutcome {
+    /// Mean, sample standard deviation and count of `response` per run id.
+    pub fn summary(
+        &self,
+        responses: &[String],
+        response: &str,
+    ) -> Result<BTreeMap<u32, (f64, f64, usize)>> {
+        let j = responses
+            .iter()
+            .position(|r| r == response)
+            .ok_or_else(|| Error::invalid(format!("no response \"{response}\"")))?;
+        let mut by_run: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+        for r in &self.records {
+            by_run.entry(r.run).or_default().push(r.responses[j]);
+        }
+        Ok(by_run.into_iter().map(|(k, v)| (k, mean_sd(&v))).collect())
+    }
+}
+
+/// Mean, sample standard deviation (0 for one value) and count.
+pub fn mean_sd(v: &[f64]) -> (f64, f64, usize) {
+    let n = v.len();
+    let m = v.iter().sum::<f64>() / n as f64;
+    let var = if n > 1 {
+        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64
+    } else {
+        0.0
+    };
+    (m, var.sqrt(), n)
+}
+
+/// SplitMix64 finaliser (Steele, Lea & Flood 2014).
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The seed of `(run, replicate)` in a campaign seeded `seed`: independent of run order.
+pub fn run_seed(seed: u64, run: u32, replicate: u32) -> u64 {
+    splitmix64(splitmix64(splitmix64(seed) ^ u64::from(run)) ^ u64::from(replicate))
+}
+
+/// CSV header of a campaign.
+fn header(factors: &[String], responses: &[String]) -> Vec<String> {
+    let mut h: Vec<String> = ["run", "replicate", "seed"].map(String::from).to_vec();
+    h.extend(factors.iter().cloned());
+    h.extend(responses.iter().cloned());
+    h.push("wall_time_s".into());
+    h
+}
+
+/// One CSV line (with newline) of a record; `{}` prints f64 so that it parses back exactly.
+fn record_line(r: &Record) -> String {
+    let mut cells = vec![
+        r.run.to_string(),
+        r.replicate.to_string(),
+        r.seed.to_string(),
+    ];
+    cells.extend(r.factors.iter().chain(&r.responses).map(|v| format!("{v}")));
+    cells.push(format!("{}", r.wall_time_s));
+    cells.join(",") + "\n"
+}
+
+/// Check that all points have the same factors and distinct run ids; return the factor names.
+fn check_points(points: &[Point]) -> Result<Vec<String>> {
+    let names = points.first().map(Point::names).unwrap_or_default();
+    let mut seen = BTreeSet::new();
+    for p in points {
+        if p.names() != names {
+            return Err(Error::invalid(format!(
+                "campaign: run {} has factors {:?}, run {} has {:?}",
+                p.run,
+                p.names(),
+                points[0].run,
+                names
+            )));
+        }
+        if !seen.insert(p.run) {
+            return Err(Error::invalid(format!(
+                "campaign: run id {} appears twice",
+                p.run
+            )));
+        }
+    }
+    Ok(names)
+}
+
+/// Read the finished records of a campaign CSV; cut off a truncated last line.
+fn read_existing(
+    csv_path: &Path,
+    points: &BTreeMap<u32, &Point>,
+    expected_header: &[String],
+    config: &CampaignConfig,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Record>> {
+    let text = match std::fs::read_to_string(csv_path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(vec![]),
+        Err(e) => return Err(Error::io(csv_path, e)),
+    };
+    let complete_len = text.rfind('\n').map_or(0, |i| i + 1);
+    if complete_len < text.len() {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(csv_path)
+            .map_err(|e| Error::io(csv_path, e))?;
+        f.set_len(complete_len as u64)
+            .map_err(|e| Error::io(csv_path, e))?;
+        notes.push(format!(
+            "{}: cut off a truncated last line ({:?}); that run will be run again",
+            csv_path.display(),
+            &text[complete_len..]
+        ));
+    }
+    let mut lines = text[..complete_len].lines().enumerate();
+    let Some((_, head)) = lines.next() else {
+        return Ok(vec![]);
+    };
+    let got: Vec<&str> = head.split(',').map(str::trim).collect();
+    if got != expected_header {
+        return Err(Error::invalid(format!(
+            "{}: columns {} differ from this campaign's {}: it belongs to another campaign",
+            csv_path.display(),
+            got.join(","),
+            expected_header.join(",")
+        )));
+    }
+    let nf = points.values().next().map_or(0, |p| p.factors.len());
+    let mut seen = BTreeSet::new();
+    let mut out = vec![];
+    for (i, line) in lines {
+        let at = format!("{}: line {}", csv_path.display(), i + 1);
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() != expected_header.len() {
+            return Err(Error::invalid(format!(
+                "{at}: {} cells, expected {}",
+                cells.len(),
+                expected_header.len()
+            )));
+        }
+        let num = |c: usize| -> Result<f64> {
+            cells[c].parse::<f64>().map_err(|_| {
+                Error::invalid(format!(
+                    "{at}, column \"{}\": \"{}\" is not a number",
+                    expected_header[c], cells[c]
+                ))
+            })
+        };
+        let int = |c: usize| -> Result<u64> {
+            cells[c].parse::<u64>().map_err(|_| {
+                Error::invalid(format!(
+                    "{at}, column \"{}\": \"{}\" is not an integer",
+                    expected_header[c], cells[c]
+                ))
+            })
+        };
+        let run = int(0)? as u32;
+        let replicate = int(1)? as u32;
+        let rec = Record {
+            run,
+            replicate,
+            seed: int(2)?,
+            factors: (3..3 + nf).map(num).collect::<Result<_>>()?,
+            responses: (3 + nf..cells.len() - 1).map(num).collect::<Result<_>>()?,
+            wall_time_s: num(cells.len() - 1)?,
+        };
+        let point = points.get(&run).ok_or_else(|| {
+            Error::invalid(format!("{at}: run {run} is not a point of this campaign"))
+        })?;
+        let values: Vec<f64> = point.factors.iter().map(|p| p.1).collect();
+        if rec.factors != values {
+            return Err(Error::invalid(format!(
+                "{at}: run {run} has factors {:?} in the file but {values:?} in this campaign",
+                rec.factors
+            )));
+        }
+        if rec.seed != run_seed(config.seed, run, replicate) {
+            return Err(Error::invalid(format!(
+                "{at}: run {run} replicate {replicate} has seed {}, not this campaign's",
+                rec.seed
+            )));
+        }
+        if !seen.insert((run, replicate)) {
+            return Err(Error::invalid(format!(
+                "{at}: run {run} replicate {replicate} appears twice"
+            )));
+        }
+        out.push(rec);
+    }
+    Ok(out)
+}
+
+/// The progress bar: hidden unless asked for and stderr is a terminal.
+fn progress_bar(config: &CampaignConfig, total: usize, done: usize) -> ProgressBar {
+    if !config.progress || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(total as u64);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    pb.set_position(done as u64);
+    pb
+}
+
+/// Run `f(point, replicate, seed)` for every point and replicate not yet in `csv_path`,
+/// `config.threads` at a time, appending each finished run to the CSV at once.
+///
+/// Returns all finished records; a failed or panicking run is not written (it runs again on
+/// resume) and makes the call end in an error after the runs in flight are saved.
+pub fn run_campaign<F>(
+    points: &[Point],
+    config: &CampaignConfig,
+    csv_path: &Path,
+    f: F,
+) -> Result<CampaignOutcome>
+where
+    F: Fn(&Point, u32, u64) -> Result<Response> + Sync,
+{
+    let names = check_points(points)?;
+    if config.responses.is_empty() {
+        return Err(Error::invalid("campaign: no response names"));
+    }
+    crate::error::check_range("threads", config.threads as f64, 1.0, 1024.0, true, true)?;
+    let head = header(&names, &config.responses);
+    let by_run: BTreeMap<u32, &Point> = points.iter().map(|p| (p.run, p)).collect();
+    let mut notes = vec![];
+    let existing = read_existing(csv_path, &by_run, &head, config, &mut notes)?;
+    let done: BTreeSet<(u32, u32)> = existing.iter().map(|r| (r.run, r.replicate)).collect();
+    let todo: Vec<(&Point, u32)> = points
+        .iter()
+        .flat_map(|p| (0..config.replicates).map(move |r| (p, r)))
+        .filter(|(p, r)| !done.contains(&(p.run, *r)))
+        .collect();
+    if let Some(dir) = csv_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(csv_path)
+        .map_err(|e| Error::io(csv_path, e))?;
+    if existing.is_empty() && file.metadata().map_err(|e| Error::io(csv_path, e))?.len() == 0 {
+        file.write_all((head.join(",") + "\n").as_bytes())
+            .and_then(|_| file.flush())
+            .map_err(|e| Error::io(csv_path, e))?;
+    }
+    let total = points.len() * config.replicates as usize;
+    let bar = progress_bar(config, total, total - todo.len());
+    let writer = Mutex::new((file, Vec::<Record>::new()));
+    let failures = Mutex::new(Vec::<String>::new());
+    let halt = AtomicBool::new(false);
+    let next = AtomicUsize::new(0);
+    let stopped = || {
+        halt.load(Ordering::SeqCst)
+            || config
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::SeqCst))
+    };
+    let worker = || -> Result<()> {
+        while !stopped() {
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some(&(point, replicate)) = todo.get(i) else {
+                break;
+            };
+            let seed = run_seed(config.seed, point.run, replicate);
+            let t0 = Instant::now();
+            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                f(point, replicate, seed)
+            }));
+            let result = match out {
+                Ok(Ok(resp)) => order_responses(&resp, &config.responses),
+                Ok(Err(e)) => Err(e),
+                Err(p) => Err(Error::invalid(format!("panicked: {}", panic_message(&p)))),
+            };
+            match result {
+                Ok(responses) => {
+                    let rec = Record {
+                        run: point.run,
+                        replicate,
+                        seed,
+                        factors: point.factors.iter().map(|p| p.1).collect(),
+                        responses,
+                        wall_time_s: t0.elapsed().as_secs_f64(),
+                    };
+                    let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
+                    w.0.write_all(record_line(&rec).as_bytes())
+                        .and_then(|_| w.0.flush())
+                        .map_err(|e| Error::io(csv_path, e))?;
+                    w.1.push(rec);
+                    bar.inc(1);
+                    bar.set_message(format!("run {} rep {}", point.run, replicate));
+                }
+                Err(e) => {
+                    failures
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .push(format!("run {} replicate {replicate}: {e}", point.run));
+                    if !config.keep_going {
+                        halt.store(true, Ordering::SeqCst);
+                    }
+                }
+            }
+        }
+        Ok(())
+    };
+    let io_results: Vec<Result<()>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..config.threads.min(todo.len().max(1)))
+            .map(|_| s.spawn(&worker))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(Error::invalid("campaign worker panicked")))
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    io_results.into_iter().collect::<Result<Vec<()>>>()?;
+    let (_, new) = writer.into_inner().unwrap_or_else(|e| e.into_inner());
+    let failures = failures.into_inner().unwrap_or_else(|e| e.into_inner());
+    let ran = new.len();
+    let resumed = existing.len();
+    let mut records = existing;
+    records.extend(new);
+    records.sort_by_key(|r| (r.run, r.replicate));
+    if !failures.is_empty() {
+        return Err(Error::invalid(format!(
+            "campaign stopped: {}; {} runs are finished and saved in {}: run again to resume",
+            failures.join("; "),
+            records.len(),
+            csv_path.display()
+        )));
+    }
+    let finished: BTreeSet<(u32, u32)> = records.iter().map(|r| (r.run, r.replicate)).collect();
+    let complete = points
+        .iter()
+        .all(|p| (0..config.replicates).all(|r| finished.contains(&(p.run, r))));
+    Ok(CampaignOutcome {
+        records,
+        resumed,
+        ran,
+        complete,
+        notes,
+    })
+}
+
+/// The responses in the campaign's order; error when one is missing or extra.
+fn order_responses(resp: &Response, names: &[String]) -> Result<Vec<f64>> {
+    if resp.len() != names.len() {
+        return Err(Error::invalid(format!(
+            "responses {:?} returned, expected {names:?}",
+            resp.keys().collect::<Vec<_>>()
+        )));
+    }
+    names
+        .iter()
+        .map(|n| {
+            resp.get(n)
+                .copied()
+                .ok_or_else(|| Error::invalid(format!("response \"{n}\" not returned")))
+        })
+        .collect()
+}
+
+fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn points() -> Vec<Point> {
+        (1..=5)
+            .map(|r| Point::new(r, vec![("E".into(), 0.1 * r as f64), ("G".into(), 0.47)]))
+            .collect()
+    }
+
+    fn config(threads: usize) -> CampaignConfig {
+        CampaignConfig {
+            replicates: 3,
+            seed: 42,
+            threads,
+            responses: vec!["angle_deg".into(), "mass".into()],
+            progress: false,
+            ..Default::default()
+        }
+    }
+
+    /// A deterministic "simulation": depends only on the point and the seed.
+    fn sim(p: &Point, _rep: u32, seed: u64) -> Result<Response> {
+        let noise = (seed % 10_000) as f64 / 10_000.0;
+        Ok(Response::from([
+            (
+                "angle_deg".to_string(),
+                20.0 + 10.0 * p.get("E").unwrap() + noise,
+            ),
+            ("mass".to_string(), 1.0 / 3.0 + seed as f64 * 1e-20),
+        ]))
+    }
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let d =
+            std::env::temp_dir().join(format!("clumpdem-campaign-{}-{name}", std::process::id()));
+        std::fs::remove_dir_all(&d).ok();
+        std::fs::create_dir_all(&d).unwrap();
+        d.join("runs.csv")
+    }
+
+    fn strip_time(r: &[Record]) -> Vec<Record> {
+        r.iter()
+            .map(|r| Record {
+                wall_time_s: 0.0,
+                ..r.clone()
+            })
+            .collect()
+    }
+
+    /// Pairs in the CSV file, in file order.
+    fn pairs_in_file(p: &Path) -> Vec<(u32, u32)> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                (c[0].parse().unwrap(), c[1].parse().unwrap())
+            })
+            .collect()
+    }
+
+    fn assert_each_once(p: &Path) {
+        let mut v = pairs_in_file(p);
+        v.sort();
+        let want: Vec<(u32, u32)> = (1..=5).flat_map(|r| (0..3).map(move |k| (r, k))).collect();
+        assert_eq!(v, want);
+    }
+
+    #[test]
+    fn failure_then_resume_equals_uninterrupted() {
+        let reference = run_campaign(&points(), &config(2), &tmp("ref"), sim).unwrap();
+        assert!(reference.complete && reference.ran == 15);
+        let path = tmp("fail");
+        let count = AtomicUsize::new(0);
+        let flaky = |p: &Point, r: u32, s: u64| {
+            if count.fetch_add(1, Ordering::SeqCst) >= 6 {
+                return Err(Error::invalid("engine blew up"));
+            }
+            sim(p, r, s)
+        };
+        let e = run_campaign(&points(), &config(2), &path, flaky)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("engine blew up") && e.contains("run again to resume"),
+            "{e}"
+        );
+        let saved = pairs_in_file(&path).len();
+        assert!((6..=7).contains(&saved), "{saved}");
+        let resumed = run_campaign(&points(), &config(2), &path, sim).unwrap();
+        assert_eq!(resumed.resumed, saved);
+        assert_eq!(resumed.ran, 15 - saved);
+        assert_each_once(&path);
+        assert_eq!(strip_time(&resumed.records), strip_time(&reference.records));
+        // a third call has nothing to do
+        let again = run_campaign(&points(), &config(1), &path, |_, _, _| {
+            panic!("must not run")
+        })
+        .unwrap();
+        assert_eq!((again.ran, again.resumed), (0, 15));
+    }
+
+    #[test]
+    fn panic_and_stop_flag_then_resume() {
+        let reference = run_campaign(&points(), &config(1), &tmp("ref1"), sim).unwrap();
+        let path = tmp("panic");
+        let count = AtomicUsize::new(0);
+        let panicky = |p: &Point, r: u32, s: u64| {
+            if count.fetch_add(1, Ordering::SeqCst) == 4 {
+                panic!("solver exploded");
+            }
+            sim(p, r, s)
+        };
+        // one thread: another would go on with new runs while the panic hook prints
+        let e = run_campaign(&points(), &config(1), &path, panicky)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("panicked: solver exploded"), "{e}");
+        assert_eq!(pairs_in_file(&path).len(), 4);
+        let stop = Arc::new(AtomicBool::new(false));
+        let cfg = CampaignConfig {
+            stop: Some(stop.clone()),
+            ..config(2)
+        };
+        let n = AtomicUsize::new(0);
+        let stopping = |p: &Point, r: u32, s: u64| {
+            if n.fetch_add(1, Ordering::SeqCst) == 2 {
+                stop.store(true, Ordering::SeqCst);
+            }
+            sim(p, r, s)
+        };
+        let part = run_campaign(&points(), &cfg, &path, stopping).unwrap();
+        assert!(
+            !part.complete && part.ran >= 3,
+            "{:?}",
+            (part.complete, part.ran, part.resumed)
+        );
+        let full = run_campaign(&points(), &config(2), &path, sim).unwrap();
+        assert!(full.complete);
+        assert_each_once(&path);
+        assert_eq!(strip_time(&full.records), strip_time(&reference.records));
+    }
+
+    #[test]
+    fn truncated_last_line_is_cut_and_rerun() {
+        let path = tmp("trunc");
+        let cfg = CampaignConfig {
+            replicates: 1,
+            ..config(1)
+        };
+        let first = run_campaign(&points()[..2], &cfg, &path, sim).unwrap();
+        assert_eq!(first.ran, 2);
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .unwrap();
+        f.write_all(b"3,0,123456,0.30000000000000004,0.4").unwrap();
+        drop(f);
+        let out = run_campaign(&points(), &cfg, &path, sim).unwrap();
+        assert!(
+            out.notes[0].contains("truncated last line"),
+            "{:?}",
+            out.notes
+        );
+        assert_eq!((out.resumed, out.ran), (2, 3));
+        let mut v = pairs_in_file(&path);
+        v.sort();
+        assert_eq!(v, (1..=5).map(|r| (r, 0)).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn foreign_files_are_refused() {
+        let path = tmp("foreign");
+        std::fs::write(&path, "run,replicate,seed,E,angle_deg,wall_time_s\n").unwrap();
+        let e = run_campaign(&points(), &config(1), &path, sim)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("another campaign"), "{e}");
+        let path = tmp("otherseed");
+        run_campaign(&points()[..1], &config(1), &path, sim).unwrap();
+        let cfg = CampaignConfig {
+            seed: 7,
+            ..config(1)
+        };
+        let e = run_campaign(&points()[..1], &cfg, &path, sim)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not this campaign's"), "{e}");
+    }
+
+    #[test]
+    fn seeds_do_not_depend_on_order() {
+        assert_eq!(run_seed(1, 2, 3), run_seed(1, 2, 3));
+        assert_ne!(run_seed(1, 2, 3), run_seed(1, 3, 2));
+        assert_ne!(run_seed(1, 2, 3), run_seed(2, 2, 3));
+        let mut pts = points();
+        let a = run_campaign(&pts, &config(2), &tmp("o1"), sim).unwrap();
+        pts.reverse();
+        let b = run_campaign(&pts, &config(1), &tmp("o2"), sim).unwrap();
+        assert_eq!(strip_time(&a.records), strip_time(&b.records));
+        let s = a.summary(&config(1).responses, "angle_deg").unwrap();
+        assert_eq!(s[&3].2, 3);
+        assert!((s[&3].0 - 23.0).abs() < 1.0);
+    }
+}
