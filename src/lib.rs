@@ -8,6 +8,7 @@
 pub mod clump;
 pub mod error;
 pub mod measure;
+pub mod plot;
 pub mod shape;
 pub mod study;
 
