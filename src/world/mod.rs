@@ -170,6 +170,10 @@ pub struct World {
     wall_ref: Vec<WallPose>,
     /// Current wall poses.
     pub wall_pose: Vec<WallPose>,
+    /// Force the seeds exert on each wall in the last step (N).
+    pub wall_force: Vec<Vec3>,
+    /// Torque the seeds exert on each wall about its current pivot in the last step (N m).
+    pub wall_torque: Vec<Vec3>,
     rapier: RapierParts,
     /// Sphere pairs of touching-or-near bodies (sorted by key).
     pub pairs: Vec<SpherePair>,
@@ -234,6 +238,8 @@ impl World {
             walls: vec![],
             wall_ref: vec![],
             wall_pose: vec![],
+            wall_force: vec![],
+            wall_torque: vec![],
             rapier: RapierParts {
                 bodies: RigidBodySet::new(),
                 colliders: ColliderSet::new(),
@@ -419,6 +425,8 @@ impl World {
         });
         self.wall_ref.push(p);
         self.wall_pose.push(p);
+        self.wall_force.push(Vec3::zeros());
+        self.wall_torque.push(Vec3::zeros());
         self.lists_valid = false;
         Ok(w as usize)
     }
