@@ -81,14 +81,11 @@ fn elliptic_cone_follows_the_azimuth() {
     );
     assert_close("silhouette mean", m.angle_deg, mean(&truths), TOL_DEG);
     let n = m.surface.angles_by_sector.len();
+    let sector = std::f64::consts::TAU / n as f64;
     let sector_truth: Vec<f64> = (0..n)
         .map(|k| {
-            let phis = (0..32).map(|i| (k as f64 + (i as f64 + 0.5) / 32.0) / n as f64);
-            mean(
-                &phis
-                    .map(|t| spec.radial_angle_deg(t * std::f64::consts::TAU))
-                    .collect::<Vec<_>>(),
-            )
+            let (a, b) = (k as f64 * sector, (k + 1) as f64 * sector);
+            spec.surface_fit_angle_deg(a, b, 0.15, 0.85)
         })
         .collect();
     assert_close(

@@ -64,7 +64,7 @@ pub fn flanks(sil: &Silhouette, band_low: f64, band_high: f64) -> Option<Flanks>
         .filter(|&(_, h)| h == height)
         .map(|(c, _)| c);
     let first = at_max.next()?;
-    let last = at_max.last().unwrap_or(first);
+    let last = at_max.next_back().unwrap_or(first);
     let crest = (first + last) as f64 / 2.0;
     let band = SlopeBand::new(height, band_low, band_high);
     let mut out = Flanks {

@@ -14,6 +14,9 @@ pub struct MeasureConfig {
     pub pixel_size_m: f64,
     /// Height of the plate the pile rests on (m); image row 0 starts here. Default 0.
     pub plate_z_m: f64,
+    /// A silhouette part counts as standing on the plate when its lowest pixel is at most this
+    /// far above it (m); covers contact gaps of the simulation. Default 1 mm.
+    pub plate_gap_m: f64,
     /// Lower edge of the slope band, as a fraction of the pile height (excludes the toe). Default 0.15.
     pub band_low: f64,
     /// Upper edge of the slope band, as a fraction of the pile height (excludes the crest). Default 0.85.
@@ -38,6 +41,7 @@ impl Default for MeasureConfig {
             azimuths: 8,
             pixel_size_m: 0.2e-3,
             plate_z_m: 0.0,
+            plate_gap_m: 1e-3,
             band_low: 0.15,
             band_high: 0.85,
             min_fit_points: 10,
@@ -59,6 +63,7 @@ impl MeasureConfig {
         check_range("azimuths", self.azimuths as f64, 1.0, 360.0, true, true)?;
         check_range("pixel_size_m", self.pixel_size_m, 1e-6, 0.01, true, true)?;
         check_range("plate_z_m", self.plate_z_m, -1e3, 1e3, true, true)?;
+        check_range("plate_gap_m", self.plate_gap_m, 0.0, 0.1, true, true)?;
         check_range("band_low", self.band_low, 0.0, 1.0, true, false)?;
         check_range("band_high", self.band_high, self.band_low, 1.0, false, true)?;
         check_range(

@@ -10,11 +10,13 @@
 pub mod boundary;
 pub mod config;
 pub mod fit;
+pub mod font;
 pub mod picture;
 pub mod silhouette;
 pub mod surface;
 pub mod synthetic;
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 pub use boundary::SlopeBand;
@@ -108,6 +110,7 @@ pub fn measure_pile(spheres: &[PileSphere], cfg: &MeasureConfig) -> Result<Measu
     let centre = cfg.axis_xy_m.unwrap_or_else(|| median_xy(spheres));
     let on_plate = surface::footprint(spheres, centre, cfg);
     let mut views = (0..cfg.azimuths)
+        .into_par_iter()
         .map(|k| measure_view(spheres, &on_plate, k, centre, cfg))
         .collect::<Result<Vec<_>>>()?;
     let axis = match cfg.axis_xy_m {
@@ -156,16 +159,7 @@ pub fn measure_view(
     cfg: &MeasureConfig,
 ) -> Result<ViewResult> {
     let phi = (180.0 * k as f64 / cfg.azimuths as f64).to_radians();
-    let sil = Silhouette::render(
-        spheres,
-        keep,
-        phi,
-        centre,
-        cfg.frame_half_width_m,
-        cfg.plate_z_m,
-        cfg.frame_height_m,
-        cfg.pixel_size_m,
-    );
+    let sil = Silhouette::render(spheres, keep, phi, centre, cfg);
     let fl = boundary::flanks(&sil, cfg.band_low, cfg.band_high)
         .ok_or_else(|| too_few("view", k, cfg))?;
     let fit_side = |pts: &[(f64, f64)]| {

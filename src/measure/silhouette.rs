@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::PileSphere;
+use super::{MeasureConfig, PileSphere};
 
 /// A binary silhouette of one view, stored column by column as bits (bit `r` of a column = row `r`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -18,6 +18,8 @@ pub struct Silhouette {
     pub azimuth_deg: f64,
     /// Pixel edge (m).
     pub pixel_m: f64,
+    /// Unit vector of the image `u` axis in the x-y plane.
+    pub axis: [f64; 2],
     /// Index of column 0 on the world pixel grid (its left edge is at `u = col0 * pixel_m`).
     pub col0: i64,
     /// Height of the plate, the bottom edge of row 0 (m).
@@ -50,20 +52,17 @@ pub fn u_axis(phi: f64) -> [f64; 2] {
 }
 
 impl Silhouette {
-    /// Render the spheres `i` with `keep[i]` seen at azimuth `phi_rad`, in a frame of half-width
-    /// `half_width` (m) around the horizontal point `centre`, from the plate at `plate_z` up to
-    /// `frame_height` (m).
-    #[allow(clippy::too_many_arguments)]
+    /// Render the spheres `i` with `keep[i]` seen at azimuth `phi_rad`, in a frame around the
+    /// horizontal point `centre` (field of view, plate and pixel size from `cfg`).
     pub fn render(
         spheres: &[PileSphere],
         keep: &[bool],
         phi_rad: f64,
         centre: [f64; 2],
-        half_width: f64,
-        plate_z: f64,
-        frame_height: f64,
-        pixel: f64,
+        cfg: &MeasureConfig,
     ) -> Silhouette {
+        let (half_width, plate_z) = (cfg.frame_half_width_m, cfg.plate_z_m);
+        let (frame_height, pixel) = (cfg.frame_height_m, cfg.pixel_size_m);
         let e = u_axis(phi_rad);
         let uc = centre[0] * e[0] + centre[1] * e[1];
         let (lo, hi) = (uc - half_width, uc + half_width);
@@ -83,6 +82,7 @@ impl Silhouette {
         }
         let mut sil = Silhouette {
             azimuth_deg: phi_rad.to_degrees(),
+            axis: e,
             pixel_m: pixel,
             plate_z_m: plate_z,
             ..Default::default()
@@ -101,27 +101,24 @@ impl Silhouette {
                 sil.draw_disk(u, s.center[2] - plate_z, s.radius);
             }
         }
-        sil.find_pile();
+        sil.find_pile((cfg.plate_gap_m / pixel).floor() as u32);
         sil
     }
 
     /// Fill the pixels whose centres lie inside the disk of centre `(u, z)` (z above the plate), radius `r`.
     fn draw_disk(&mut self, u: f64, z: f64, r: f64) {
-        let p = self.pixel_m;
-        let c_lo = (self.u_col(u - r) - 0.5).ceil().max(0.0);
-        let c_hi = (self.u_col(u + r) - 0.5)
-            .floor()
-            .min(self.width as f64 - 1.0);
-        let mut c = c_lo;
-        while c <= c_hi {
+        let inv = 1.0 / self.pixel_m;
+        let c_lo = ceil_i(self.u_col(u - r) - 0.5).max(0);
+        let c_hi = floor_i(self.u_col(u + r) - 0.5).min(self.width as i64 - 1);
+        let top = self.height as i64 - 1;
+        for c in c_lo..=c_hi {
             let du = self.col_u(c as usize) - u;
             let half = (r * r - du * du).max(0.0).sqrt();
-            let r_lo = ((z - half) / p - 0.5).ceil().max(0.0);
-            let r_hi = ((z + half) / p - 0.5).floor().min(self.height as f64 - 1.0);
+            let r_lo = ceil_i((z - half) * inv - 0.5).max(0);
+            let r_hi = floor_i((z + half) * inv - 0.5).min(top);
             if r_lo <= r_hi {
                 self.set_span(c as usize, r_lo as usize, r_hi as usize);
             }
-            c += 1.0;
         }
     }
 
@@ -142,8 +139,9 @@ impl Silhouette {
         &bits[col * self.words_per_col..(col + 1) * self.words_per_col]
     }
 
-    /// Label the 8-connected parts by runs and keep the largest one touching the plate as the pile.
-    fn find_pile(&mut self) {
+    /// Label the 8-connected parts by runs and keep as the pile the largest one whose lowest
+    /// pixel is in a row `<= max_low_row` (standing on the plate).
+    fn find_pile(&mut self, max_low_row: u32) {
         let mut runs = Vec::new();
         let mut starts = Vec::with_capacity(self.width + 1);
         for col in 0..self.width {
@@ -157,14 +155,14 @@ impl Silhouette {
             join_touching_runs(&runs, prev, cur, &mut uf);
         }
         let mut area = vec![0u64; runs.len()];
-        let mut on_plate = vec![false; runs.len()];
+        let mut low = vec![u32::MAX; runs.len()];
         for (i, run) in runs.iter().enumerate() {
             let root = uf.find(i);
             area[root] += u64::from(run.hi - run.lo + 1);
-            on_plate[root] |= run.lo == 0;
+            low[root] = low[root].min(run.lo);
         }
         let best = (0..runs.len())
-            .filter(|&i| on_plate[i])
+            .filter(|&i| low[i] <= max_low_row)
             .max_by_key(|&i| (area[i], std::cmp::Reverse(i)));
         self.pile = vec![0; self.filled.len()];
         self.top = vec![-1; self.width];
@@ -198,10 +196,10 @@ impl Silhouette {
 
     /// True when the pixel under the centre of `s` belongs to the pile in this view.
     pub fn pile_holds(&self, s: &PileSphere) -> bool {
-        let e = u_axis(self.azimuth_deg.to_radians());
-        let c = self.u_col(s.center[0] * e[0] + s.center[1] * e[1]).floor();
-        let r = ((s.center[2] - self.plate_z_m) / self.pixel_m).floor();
-        let inside = c >= 0.0 && r >= 0.0 && c < self.width as f64 && r < self.height as f64;
+        let e = self.axis;
+        let c = floor_i(self.u_col(s.center[0] * e[0] + s.center[1] * e[1]));
+        let r = floor_i((s.center[2] - self.plate_z_m) / self.pixel_m);
+        let inside = c >= 0 && r >= 0 && c < self.width as i64 && r < self.height as i64;
         inside && self.is_pile(c as usize, r as usize)
     }
 
@@ -224,6 +222,18 @@ impl Silhouette {
     pub fn has_pile(&self) -> bool {
         self.top.iter().any(|&t| t >= 0)
     }
+}
+
+/// Largest integer `<= x` (a cast, much cheaper than `f64::floor` on baseline x86-64).
+fn floor_i(x: f64) -> i64 {
+    let i = x as i64;
+    i - ((i as f64) > x) as i64
+}
+
+/// Smallest integer `>= x`.
+fn ceil_i(x: f64) -> i64 {
+    let i = x as i64;
+    i + ((i as f64) < x) as i64
 }
 
 /// Bit `row` of a column.
@@ -326,19 +336,17 @@ mod tests {
         }
     }
 
+    fn cfg(pixel: f64) -> MeasureConfig {
+        MeasureConfig {
+            pixel_size_m: pixel,
+            ..Default::default()
+        }
+    }
+
     #[test]
     fn disk_area_matches_circle() {
         let s = [sphere(0.0, 0.0, 0.01, 0.01)];
-        let sil = Silhouette::render(
-            &s,
-            &[true; 4][..s.len()],
-            0.0,
-            [0.0, 0.0],
-            0.5,
-            0.0,
-            0.5,
-            1e-4,
-        );
+        let sil = Silhouette::render(&s, &[true; 4][..s.len()], 0.0, [0.0, 0.0], &cfg(1e-4));
         let mut n = 0;
         for c in 0..sil.width {
             for r in 0..sil.height {
@@ -359,16 +367,7 @@ mod tests {
             sphere(0.0, 0.0, 0.05, 0.005),  // floating above
             sphere(0.0, 0.3, 0.01, 0.01),   // behind the first: same silhouette
         ];
-        let sil = Silhouette::render(
-            &s,
-            &[true; 4][..s.len()],
-            0.0,
-            [0.0, 0.0],
-            0.5,
-            0.0,
-            0.5,
-            5e-4,
-        );
+        let sil = Silhouette::render(&s, &[true; 4][..s.len()], 0.0, [0.0, 0.0], &cfg(5e-4));
         let c_far = sil.u_col(0.1) as usize;
         assert!(sil.is_filled(c_far, 1) && !sil.is_pile(c_far, 1));
         assert_eq!(sil.top_row(c_far), None);

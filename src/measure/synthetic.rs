@@ -76,6 +76,30 @@ impl ConeSpec {
         (self.height_m() * inv).atan().to_degrees()
     }
 
+    /// The angle a least-squares line `h(rho)` gives on the exact cone surface sampled evenly by
+    /// area over azimuths `[phi0, phi1)` and heights in the band `[low, high]` of the apex height
+    /// (the truth for one sector of the 3D surface method; equals `angle_deg` for a circular cone).
+    pub fn surface_fit_angle_deg(&self, phi0: f64, phi1: f64, low: f64, high: f64) -> f64 {
+        let (h, n) = (self.height_m(), 64);
+        let (mut sw, mut sx, mut sz, mut sxx, mut sxz) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let phi = phi0 + (phi1 - phi0) * (i as f64 + 0.5) / n as f64;
+            let rho_e = h / self.radial_angle_deg(phi).to_radians().tan();
+            for j in 0..4 * n {
+                let t = (1.0 - high) + (high - low) * (j as f64 + 0.5) / (4 * n) as f64;
+                let (x, z) = (t * rho_e, h * (1.0 - t));
+                let w = x * rho_e;
+                sw += w;
+                sx += w * x;
+                sz += w * z;
+                sxx += w * x * x;
+                sxz += w * x * z;
+            }
+        }
+        let slope = (sxz - sx * sz / sw) / (sxx - sx * sx / sw);
+        slope.abs().atan().to_degrees()
+    }
+
     /// The spheres of a random sequential packing inside the cone (deterministic in `seed`).
     pub fn spheres(&self) -> Vec<PileSphere> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
