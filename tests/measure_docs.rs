@@ -139,7 +139,54 @@ fn docs_table_and_picture() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/img");
     std::fs::create_dir_all(&dir).unwrap();
     write_picture(&dir.join("measure_cone30.png"), &m).unwrap();
+    let bumpy = ConeSpec {
+        radius_spread: 0.3,
+        bump_m: 1.5e-3,
+        seed: 7,
+        ..cone(30.0, 0.075)
+    };
+    let m = measure_pile(&bumpy.spheres(), &cfg).unwrap();
+    write_picture(&dir.join("measure_bumpy30.png"), &m).unwrap();
+    band_sensitivity();
     timing();
+}
+
+/// The mean angles of the three cones for other slope bands.
+fn band_sensitivity() {
+    println!(
+        "\n| band | 20 deg: silhouette / 3D | 30 deg: silhouette / 3D | 40 deg: silhouette / 3D |"
+    );
+    println!("|---|---|---|---|");
+    let piles: Vec<_> = [(20.0, 0.09), (30.0, 0.075), (40.0, 0.06)]
+        .iter()
+        .map(|&(a, r)| cone(a, r).spheres())
+        .collect();
+    for (lo, hi) in [
+        (0.10, 0.90),
+        (0.15, 0.85),
+        (0.20, 0.80),
+        (0.15, 0.70),
+        (0.25, 0.75),
+    ] {
+        let cfg = MeasureConfig {
+            band_low: lo,
+            band_high: hi,
+            ..Default::default()
+        };
+        let cells: Vec<String> = piles
+            .iter()
+            .map(|p| {
+                let m = measure_pile(p, &cfg).unwrap();
+                format!("{:.2} / {:.2}", m.angle_deg, m.surface.angle_deg)
+            })
+            .collect();
+        println!(
+            "| {:.0}-{:.0} % | {} |",
+            lo * 100.0,
+            hi * 100.0,
+            cells.join(" | ")
+        );
+    }
 }
 
 /// Time the measurement of a pile of about half a million small spheres (each sphere of a

@@ -20,7 +20,7 @@ fn picture_shows_points_lines_and_text() {
     let count = |rgb: [u8; 3]| img.pixels().filter(|p| p.0 == rgb).count();
     assert!(count([220, 30, 30]) > 500, "left flank points");
     assert!(count([30, 70, 230]) > 500, "right flank points");
-    assert!(count([0, 160, 0]) > 2000, "fitted lines");
+    assert!(count([0, 160, 0]) > 300, "fitted lines");
     assert!(count([0, 0, 0]) > 2000, "text and plate");
     let dir = std::env::temp_dir().join(format!("clumpdem-measure-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

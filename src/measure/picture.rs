@@ -4,7 +4,7 @@
 //! All panels share one scale in both directions, so a drawn angle is the true angle. Colours:
 //! pile dark grey, other filled pixels (parts apart from the pile) light grey, boundary points
 //! used by the fit red (left) and blue (right), boundary points outside the band orange, fitted
-//! lines green, slope band dashed grey, plate black, pile axis dotted.
+//! lines green (under the points), slope band dashed grey, plate black, pile axis dotted.
 
 use std::path::Path;
 
@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 /// Widest panel in picture pixels; the silhouette is shrunk by an integer factor to fit.
 const MAX_PANEL_W: usize = 640;
 /// Narrowest panel in picture pixels (room for its label).
-const MIN_PANEL_W: usize = 540;
+const MIN_PANEL_W: usize = 600;
 /// Font magnification.
 const TEXT_SCALE: usize = 2;
 /// Height of one text line in picture pixels.
@@ -185,18 +185,18 @@ fn draw_view(img: &mut RgbImage, p: &Panel, v: &ViewResult, m: &Measurement) {
     }
     guides(img, p, v.band.low_m, v.band.high_m);
     dotted_vertical(img, p, v.axis_u_m, m.pile_height_m * 1.1);
-    let used = boundary::flanks(s, m.config.band_low, m.config.band_high).unwrap_or_default();
+    for f in [&v.left, &v.right] {
+        fitted_line(img, p, &f.line, v.height_m);
+    }
     for c in 0..s.width {
         if let Some(h) = boundary_height(s, c) {
-            dot(img, p.at(s.col_u(c), h), UNUSED, 1);
+            dot(img, p.at(s.col_u(c), h), UNUSED, 2);
         }
     }
+    let used = boundary::flanks(s, m.config.band_low, m.config.band_high).unwrap_or_default();
     for (pts, colour) in [(&used.left, LEFT), (&used.right, RIGHT)] {
         pts.iter()
             .for_each(|&(u, h)| dot(img, p.at(u, h), colour, 2));
-    }
-    for f in [&v.left, &v.right] {
-        fitted_line(img, p, &f.line, v.height_m);
     }
     let label = format!(
         "AZ {:.1}  L {:.2}  R {:.2}  MEAN {:.2} DEG",
@@ -219,7 +219,7 @@ fn draw_surface(img: &mut RgbImage, p: &Panel, m: &Measurement) {
     }
     fitted_line(img, p, &s.pooled, s.height_m);
     let label = format!(
-        "3D SURFACE VS RADIUS: POOLED {:.2}, SECTORS {:.2} +- {:.2} DEG",
+        "3D H(R): POOLED {:.2}  SECTORS {:.2} +- {:.2} DEG",
         s.pooled_angle_deg, s.angle_deg, s.angle_sd_deg
     );
     text(img, p.x0 + 2, p.y0 + 2, &label, BLACK);
@@ -246,12 +246,12 @@ fn dotted_vertical(img: &mut RgbImage, p: &Panel, u: f64, top: f64) {
     }
 }
 
-/// A fitted line from the plate up to height `top`, two pixels wide.
+/// A fitted line from the plate up to height `top`, one pixel wide (drawn under the points).
 fn fitted_line(img: &mut RgbImage, p: &Panel, line: &LineFit, top: f64) {
     let steps = (2.0 * top / p.scale / line.slope.abs().atan().sin().max(0.05)) as usize + 2;
     for i in 0..=steps {
         let h = top * i as f64 / steps as f64;
-        dot(img, p.at(line.x_at(h), h), LINE, 2);
+        put(img, p.at(line.x_at(h), h), LINE);
     }
 }
 
