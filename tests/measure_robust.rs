@@ -203,6 +203,29 @@ fn toml_settings_with_defaults_and_unknown_keys() {
 }
 
 #[test]
+fn measurement_as_json() {
+    let m = measure_pile(&cone().spheres(), &MeasureConfig::default()).unwrap();
+    let v: serde_json::Value = serde_json::to_value(&m).unwrap();
+    for key in [
+        "angle_deg",
+        "angle_sd_deg",
+        "angles_by_view",
+        "pile_height_m",
+        "pile_base_radius_m",
+    ] {
+        assert!(v.get(key).is_some(), "{key}");
+    }
+    assert_eq!(v["angles_by_view"].as_array().unwrap().len(), 8);
+    assert_eq!(
+        v["surface"]["angles_by_sector"].as_array().unwrap().len(),
+        8
+    );
+    let back: Measurement = serde_json::from_value(v).unwrap();
+    assert_eq!(back.angle_deg, m.angle_deg);
+    assert_eq!(back.config, m.config);
+}
+
+#[test]
 fn bad_piles_are_errors() {
     let cfg = MeasureConfig::default();
     assert!(measure_pile(&[], &cfg).is_err());

@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use super::PileSphere;
 
-/// A cone standing on the plate, filled with spheres whose surfaces stay inside it.
+/// A cone standing on the plate, filled with spheres whose surfaces stay inside it. Defaults:
+/// 30 deg, base radius 75 mm, circular, apex over the origin, plate at 0, spheres of 2 mm without
+/// radius spread or bumps, centre distance >= 0.6 (r_i + r_j), 30 trials per volume, seed 1.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConeSpec {
     /// Angle of the cone surface to the horizontal along x (deg).
