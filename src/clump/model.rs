@@ -78,3 +78,28 @@ impl ClumpModel {
         h
     }
 }
+
+impl ClumpModel {
+    /// A coarse clump: `n` spheres (n >= 2) on the long axis of an ellipsoid of axis lengths
+    /// `l x b x w` (m), radii following the mean cross-section, with the mass and inertia of the
+    /// solid ellipsoid at `density`. Cheap; for tests, benchmarks and peer comparisons.
+    pub fn chain(l: f64, b: f64, w: f64, n: usize, density: f64) -> Self {
+        let (a, b, c) = (0.5 * l, 0.5 * b, 0.5 * w);
+        let r0 = 0.5 * (b + c);
+        let span = a - 0.8 * r0;
+        let spheres = (0..n.max(2))
+            .map(|k| {
+                let x = -span + 2.0 * span * k as f64 / (n.max(2) - 1) as f64;
+                let r = r0 * (1.0 - (x / a).powi(2)).sqrt().max(0.45);
+                ClumpSphere { center: [x, 0.0, 0.0], radius: r, surface: true }
+            })
+            .collect();
+        let m = density * 4.0 / 3.0 * std::f64::consts::PI * a * b * c;
+        ClumpModel {
+            name: format!("chain-{n}"),
+            spheres,
+            mass: m,
+            principal_inertia: [m / 5.0 * (b * b + c * c), m / 5.0 * (a * a + c * c), m / 5.0 * (a * a + b * b)],
+        }
+    }
+}
