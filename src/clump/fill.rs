@@ -197,7 +197,7 @@ impl DepthGrid {
             (((x - self.origin[k]) / self.step - 0.5).max(0.0) as usize).min(self.dims[k] - 1)
         };
         let lo = [0, 1, 2].map(|k| idx(k, c[k] - r));
-        let hi = [0, 1, 2].map(|k| idx(k, c[k] + r) + 1).map(|x| x);
+        let hi = [0, 1, 2].map(|k| idx(k, c[k] + r) + 1);
         for l in lo[0]..hi[0].min(self.dims[0]) {
             for j in lo[1]..hi[1].min(self.dims[1]) {
                 for k in lo[2]..hi[2].min(self.dims[2]) {
@@ -261,28 +261,32 @@ fn medial_ball(shape: &dyn Shape, y: &Vec3) -> (Vec3, f64) {
     (c, depth(lo))
 }
 
-/// The `n` largest inscribed balls, greedily: deepest uncovered node first.
+/// The `n` largest inscribed balls, greedily: deepest uncovered node first (a second pass
+/// takes covered nodes too, should the shape run out of uncovered ones).
 fn inscribed_fill(shape: &dyn Shape, depth: &DepthGrid, n: usize) -> Filling {
-    let mut covered = vec![false; depth.depth.len()];
     let order = depth.ordered(0.0, true);
+    let mut covered = vec![false; depth.depth.len()];
+    let mut used = vec![false; depth.depth.len()];
     let mut spheres = Vec::with_capacity(n);
-    for &i in order.iter().cycle().take(order.len() * 2) {
-        if spheres.len() == n {
-            break;
+    for pass in 0..2 {
+        for &i in &order {
+            if spheres.len() == n {
+                break;
+            }
+            if used[i] || (pass == 0 && covered[i]) {
+                continue;
+            }
+            let (c, r) = (depth.point(i), depth.depth[i]);
+            depth.mark(&mut covered, &c, r);
+            used[i] = true;
+            spheres.push(sphere(&c, r, true));
         }
-        if covered[i] && spheres.len() * 2 < order.len() {
-            continue;
-        }
-        let (c, r) = (depth.point(i), depth.depth[i]);
-        depth.mark(&mut covered, &c, r);
-        covered[i] = true;
-        spheres.push(sphere(&c, r, true));
     }
     Filling {
+        shell_count: 0,
+        core_count: spheres.len(),
         spheres,
         shell_radius: 0.0,
-        shell_count: 0,
-        core_count: n,
         method: format!(
             "inscribed balls: the {n} largest inscribed spheres, deepest uncovered point first ({})",
             shape.describe()

@@ -105,3 +105,41 @@ pub fn render_png(model: &ClumpModel, px_per_length: u32) -> Result<Vec<u8>> {
         .map_err(|e| Error::invalid(format!("PNG encoding failed: {e}")))?;
     Ok(out)
 }
+
+/// The three views as SVG: circles of each view drawn far to near (painter's order).
+pub fn render_svg(model: &ClumpModel) -> String {
+    let h = model.half_extents();
+    let scale = 400.0 / (2.0 * h[0].max(h[1]).max(h[2]));
+    let pad = 12.0;
+    let mut body = String::new();
+    let mut x0 = pad;
+    let mut height: f64 = 0.0;
+    for (ax, sign) in VIEWS.iter() {
+        let (w, hh) = (2.0 * h[ax[0]] * scale, 2.0 * h[ax[1]] * scale);
+        height = height.max(hh);
+        let mut order: Vec<usize> = (0..model.spheres.len()).collect();
+        let depth = |i: usize| model.spheres[i].center[ax[2]] * sign[2];
+        order.sort_by(|&i, &j| depth(i).total_cmp(&depth(j)).then(i.cmp(&j)));
+        for i in order {
+            let s = &model.spheres[i];
+            let cx = x0 + (s.center[ax[0]] * sign[0] + h[ax[0]]) * scale;
+            let cy = pad + (h[ax[1]] - s.center[ax[1]] * sign[1]) * scale;
+            let fill = if s.surface { "url(#s)" } else { "url(#c)" };
+            body.push_str(&format!(
+                "<circle cx=\"{cx:.2}\" cy=\"{cy:.2}\" r=\"{:.2}\" fill=\"{fill}\"/>\n",
+                s.radius * scale
+            ));
+        }
+        x0 += w + pad;
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{:.0}\" height=\"{:.0}\">\n<defs>\
+         <radialGradient id=\"s\" cx=\"0.35\" cy=\"0.35\"><stop offset=\"0\" stop-color=\"#f6dcb4\"/>\
+         <stop offset=\"1\" stop-color=\"#8a6236\"/></radialGradient><radialGradient id=\"c\" \
+         cx=\"0.35\" cy=\"0.35\"><stop offset=\"0\" stop-color=\"#ddd\"/><stop offset=\"1\" \
+         stop-color=\"#666\"/></radialGradient></defs>\n<rect width=\"100%\" height=\"100%\" \
+         fill=\"white\"/>\n{body}</svg>\n",
+        x0,
+        height + 2.0 * pad
+    )
+}
