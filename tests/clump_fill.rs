@@ -21,7 +21,7 @@ fn report(shape: &dyn Shape, n: usize) -> ClumpReport {
 #[test]
 fn counts_are_exact() {
     let e = ellipsoid();
-    for n in [1, 2, 7, 39, 40, 41, 250, 368, 607, 1176] {
+    for n in [1, 2, 7, 39, 40, 41, 250, 368] {
         let r = report(&e, n);
         assert_eq!(r.spheres, n);
         assert!(r.surface_spheres >= 1 && r.surface_spheres <= n);

@@ -99,3 +99,50 @@ fn writing_into_a_missing_folder_fails_cleanly() {
     let t = model_to_csv(&b, &[]);
     assert_eq!(parse_model(&t, "x", None).unwrap(), b);
 }
+
+#[test]
+fn cli_writes_model_and_pictures_or_nothing() {
+    let d = tmpdir();
+    let (csv, png, svg) = (d.join("c.csv"), d.join("c.png"), d.join("c.svg"));
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_clumpdem"))
+            .args([
+                "clump",
+                "--dims",
+                "10,6,5",
+                "--shape",
+                "peanut",
+                "--spheres",
+                "80",
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "--out",
+        csv.to_str().unwrap(),
+        "--picture",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(read_model(&csv, None).unwrap().spheres.len(), 80);
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    assert!(run(&["--picture", svg.to_str().unwrap()]).status.success());
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    // A picture into a missing folder is refused before the model is written.
+    let csv2 = d.join("c2.csv");
+    let bad = d.join("nowhere").join("x.png");
+    let out = run(&[
+        "--out",
+        csv2.to_str().unwrap(),
+        "--picture",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success() && !csv2.exists());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does not exist"));
+}

@@ -124,6 +124,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
     }
+    for p in a.out.iter().chain(&a.picture) {
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir.filter(|d| !d.is_dir()) {
+            bail!("{}: folder {} does not exist", p.display(), d.display());
+        }
+    }
     let (shape, kind) = make_shape(&a)?;
     let mass = MassSpec {
         density: a.density.or((a.mass.is_none()).then_some(PAPER_DENSITY)),

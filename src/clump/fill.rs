@@ -12,6 +12,7 @@
 //!    normal meets it, shrunk by r), so core spheres stay below the shell centres, never touch
 //!    the outside, and leave no voids.
 //! 3. The count is exact: n_s = n - n_core, iterated to a fixed point of r and n_core.
+//!
 //! Below `MIN_SHELL` spheres (or when the core would take half the count) the clump is the
 //! n largest inscribed balls chosen greedily, deepest first.
 

@@ -186,7 +186,7 @@ impl MeshShape {
         surface.check_closed_manifold()?;
         let mut volume = surface.volume();
         let scale = surface.aabb().extents().norm();
-        if !(volume.abs() > 1e-9 * scale.powi(3)) {
+        if volume.is_nan() || volume.abs() <= 1e-9 * scale.powi(3) {
             return Err(Error::invalid(
                 "mesh encloses no volume (flat or degenerate)",
             ));
