@@ -1,20 +1,18 @@
 //! Clump models: shapes filled with overlapping spheres, their fidelity and mass properties.
 
+pub mod build;
+pub mod fidelity;
+pub mod fill;
+mod grid;
+pub mod io;
+pub mod mass;
 pub mod model;
+pub mod peanut;
+pub mod picture;
 
+pub use build::{build_clump, BuildOptions, BuiltClump, ClumpReport, MassSpec};
+pub use fill::{fill, FillOptions, Filling};
+pub use io::{parse_model, read_model, write_model};
+pub use mass::MassBasis;
 pub use model::{ClumpModel, ClumpSphere};
-
-/// The peanut clump with `n` spheres (temporary: until the clump builder lands).
-pub fn peanut_model(n: usize) -> crate::Result<ClumpModel> {
-    Err(crate::Error::invalid(format!(
-        "peanut model with {n} spheres: the clump builder is not merged yet"
-    )))
-}
-
-/// Read a clump model file (temporary: until the clump builder lands).
-pub fn read_model(path: &std::path::Path) -> crate::Result<ClumpModel> {
-    Err(crate::Error::invalid(format!(
-        "{}: clump files not readable yet",
-        path.display()
-    )))
-}
+pub use peanut::peanut_model;

@@ -91,7 +91,11 @@ impl ClumpModel {
             .map(|k| {
                 let x = -span + 2.0 * span * k as f64 / (n.max(2) - 1) as f64;
                 let r = r0 * (1.0 - (x / a).powi(2)).sqrt().max(0.45);
-                ClumpSphere { center: [x, 0.0, 0.0], radius: r, surface: true }
+                ClumpSphere {
+                    center: [x, 0.0, 0.0],
+                    radius: r,
+                    surface: true,
+                }
             })
             .collect();
         let m = density * 4.0 / 3.0 * std::f64::consts::PI * a * b * c;
@@ -99,7 +103,11 @@ impl ClumpModel {
             name: format!("chain-{n}"),
             spheres,
             mass: m,
-            principal_inertia: [m / 5.0 * (b * b + c * c), m / 5.0 * (a * a + c * c), m / 5.0 * (a * a + b * b)],
+            principal_inertia: [
+                m / 5.0 * (b * b + c * c),
+                m / 5.0 * (a * a + c * c),
+                m / 5.0 * (a * a + b * b),
+            ],
         }
     }
 }

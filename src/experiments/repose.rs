@@ -490,7 +490,7 @@ pub fn run_repose(
 pub fn load_clump(source: &ClumpSource) -> Result<ClumpModel> {
     match source {
         ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
-        ClumpSource::File { path } => crate::clump::read_model(path),
+        ClumpSource::File { path } => crate::clump::read_model(path, None),
     }
 }
 
