@@ -26,7 +26,7 @@ fn main() -> anyhow::Result<()> {
         cfg.seeds, cfg.clump
     );
     println!("output folder: {}", out.display());
-    let clump = load_clump(&cfg.clump)?;
+    let clump = load_clump(&cfg)?;
     let bar = ProgressBar::new(1000);
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] [{bar:40}] {msg} (ETA {eta})")?

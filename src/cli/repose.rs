@@ -78,7 +78,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         anyhow::bail!("invalid `--replicates` = 0: allowed [1, inf)");
     }
     let cfg = config_of(&a)?;
-    let clump = load_clump(&cfg.clump)?;
+    let clump = load_clump(&cfg)?;
     let s = run_replicates(&cfg, &clump, a.replicates, a.threads, a.out.as_deref())?;
     if a.json {
         println!("{}", serde_json::to_string(&s)?);

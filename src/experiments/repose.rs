@@ -486,11 +486,11 @@ pub fn run_repose(
     Ok((result, m))
 }
 
-/// The seed model a config names.
-pub fn load_clump(source: &ClumpSource) -> Result<ClumpModel> {
-    match source {
+/// The seed model a config names (a plain x, y, z, r file gets the seed material's density).
+pub fn load_clump(cfg: &ReposeConfig) -> Result<ClumpModel> {
+    match &cfg.clump {
         ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
-        ClumpSource::File { path } => crate::clump::read_model(path, None),
+        ClumpSource::File { path } => crate::clump::read_model(path, Some(cfg.seed_material.density)),
     }
 }
 

@@ -39,13 +39,15 @@ pub struct ContactOptions {
     /// Rolling resistance.
     #[serde(default)]
     pub rolling: RollingOptions,
-    /// A run stops when an overlap exceeds this fraction of the smaller sphere radius.
+    /// A run stops when an overlap exceeds this fraction of the smaller sphere radius (a blow-up
+    /// detector, not an accuracy rule: soft seeds at 2 m/s legitimately reach ~0.3 of a 0.5 mm
+    /// clump sphere; at 1.0 a sphere centre has reached the other surface).
     #[serde(default = "default_max_overlap")]
     pub max_overlap_fraction: f64,
 }
 
 fn default_max_overlap() -> f64 {
-    0.25
+    1.0
 }
 
 impl Default for ContactOptions {
