@@ -19,6 +19,8 @@ enum Command {
     /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
     #[command(subcommand)]
     Doe(cli::doe::Command),
+    /// Calibrate like the paper: PB, steepest ascent, BBD, optimum, verification, report.
+    Calibrate(cli::calibrate::Args),
 }
 
 fn main() {
@@ -26,6 +28,7 @@ fn main() {
     let result = match cli.command {
         Command::Clump(a) => cli::clump::run(a),
         Command::Doe(c) => cli::doe::run(c),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -491,3 +491,40 @@ fn cli_bad_input_is_named() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Table 6's path from Table 2: each of E, G, H across its range in 5 steps, rounded to 0.01.
+/// E and G are reproduced; H's second point is printed 0.17 where 0.11 + 0.0525 = 0.1625 -> 0.16.
+#[test]
+fn table6_path_from_table2_ranges() {
+    use clumpdem::study::chain::round_to;
+    let path = doe::range_path(
+        &[0.39, 0.42, 0.11],
+        &[0.61, 0.60, 0.32],
+        &[2.6, 0.53, 0.95],
+        5,
+    )
+    .unwrap();
+    let rows = printed("table6_steepest_ascent.csv");
+    let mut differ = vec![];
+    for (i, row) in rows.iter().enumerate() {
+        for (j, f) in ["E", "G", "H"].iter().enumerate() {
+            let v = round_to(path[i][j], Some(2));
+            if !rounds_to(v, &row[*f]) {
+                differ.push(format!("{f}{}: {v} vs {}", i + 1, row[*f]));
+            }
+        }
+    }
+    assert_eq!(differ, ["H2: 0.16 vs 0.17"]);
+    // relative errors: runs 1-2 divide by the physical 24.57, runs 3-5 by the simulated angle
+    let rel = |r: &BTreeMap<String, String>, by_sim: bool| {
+        let a: f64 = r["angle_deg"].parse().unwrap();
+        100.0 * (a - 24.57).abs() / if by_sim { a } else { 24.57 }
+    };
+    let check = |by_sim: bool| -> Vec<bool> {
+        rows.iter()
+            .map(|r| rounds_to(rel(r, by_sim), &r["relative_error_pct_reported"]))
+            .collect()
+    };
+    assert_eq!(check(false), [true, true, false, false, false]);
+    assert_eq!(check(true), [false, false, true, true, true]);
+}

@@ -4,6 +4,7 @@ use anyhow::{bail, Context, Result};
 use clumpdem::study::doe::{
     self, optimise, Alpha, Coding, Columns, DesignData, DesignKind, Fit, Polynomial,
 };
+use clumpdem::study::report;
 use std::path::PathBuf;
 
 /// Subcommands of `clumpdem doe`.
@@ -53,6 +54,12 @@ pub struct FitArgs {
     /// Print one JSON object instead of tables.
     #[arg(long)]
     json: bool,
+    /// Write figures into this folder: a Pareto chart (PB) or contour plots (BBD/CCD).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Levels table, for contour-plot axes in actual units.
+    #[arg(long)]
+    levels: Option<PathBuf>,
 }
 
 /// Arguments of `clumpdem doe optimise`.
@@ -123,12 +130,47 @@ pub fn run(c: Command) -> Result<()> {
 fn fit(a: FitArgs) -> Result<()> {
     let data = a.data.load()?;
     let fit = doe::fit_design(a.design, &data)?;
+    if let Some(dir) = &a.plot {
+        let levels = a.levels.as_ref().map(Coding::from_csv).transpose()?;
+        plot_fit(&fit, &data, levels.as_ref(), dir)?;
+    }
     if a.json {
         let mut v = serde_json::to_value(&fit)?;
         v["design"] = serde_json::json!(design_name(a.design));
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         print!("{}", fit_text(&fit));
+    }
+    Ok(())
+}
+
+/// Pareto chart of a screening fit, or contour plots of a surface (other factors at 0).
+fn plot_fit(
+    fit: &Fit,
+    data: &DesignData,
+    levels: Option<&Coding>,
+    dir: &std::path::Path,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    match fit {
+        Fit::Screening(f) => report::pareto_chart(f).save(dir.join("pareto.svg"))?,
+        Fit::Surface(f) => {
+            let coding = match levels {
+                Some(c) => c.select(&f.factors)?,
+                None => Coding {
+                    factors: f
+                        .factors
+                        .iter()
+                        .map(|n| clumpdem::study::doe::FactorCoding::linear(n.clone(), -1.0, 1.0))
+                        .collect::<clumpdem::Result<_>>()?,
+                },
+            };
+            let centre = vec![0.0; f.factors.len()];
+            for (i, j) in report::pairs(f.factors.len()) {
+                let c = report::contour_chart(f, &coding, (i, j), &centre, None, &data.x, None);
+                c.save(dir.join(format!("contour_{}_{}.svg", f.factors[i], f.factors[j])))?;
+            }
+        }
     }
     Ok(())
 }

@@ -1,4 +1,5 @@
 //! One module per subcommand: argument struct and `run`.
 
+pub mod calibrate;
 pub mod clump;
 pub mod doe;

@@ -552,6 +552,7 @@ impl Chart {
                 Mark::Line { style, .. }
                 | Mark::HLine { style, .. }
                 | Mark::VLine { style, .. } => Some((style, false)),
+                Mark::Contour { style, .. } => Some((style, false)),
                 Mark::Scatter { style, .. } => Some((style, true)),
                 _ => None,
             })
@@ -834,47 +835,102 @@ pub fn colormap(t: f64) -> String {
     format!("#{:02x}{:02x}{:02x}", c(a.0, b.0), c(a.1, b.1), c(a.2, b.2))
 }
 
-fn band_of(v: f64, levels: &[f64]) -> usize {
-    levels
-        .iter()
-        .filter(|&&l| v >= l)
-        .count()
-        .saturating_sub(1)
-        .min(levels.len().saturating_sub(2))
-}
-
 fn band_colour(b: usize, levels: &[f64]) -> String {
     colormap(b as f64 / (levels.len().saturating_sub(2)).max(1) as f64)
 }
 
-/// Cells coloured by the band of their mean value, merged along rows.
+/// The part of a grid cell where `z >= level` (corners and edge crossings, in order).
+fn cell_region(c: &[(f64, f64, f64); 4], level: f64) -> Vec<(f64, f64)> {
+    let mut poly = vec![];
+    for k in 0..4 {
+        let (a, b) = (c[k], c[(k + 1) % 4]);
+        if a.2 >= level {
+            poly.push((a.0, a.1));
+        }
+        if (a.2 >= level) != (b.2 >= level) {
+            let t = (level - a.2) / (b.2 - a.2);
+            poly.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+        }
+    }
+    poly
+}
+
+/// Filled bands, painter's style: the lowest band's colour everywhere, then for each higher
+/// level the region `z >= level` in that band's colour (whole cells as merged row rectangles
+/// drawn with crisp edges, boundary cells as polygons with linear edge crossings).
 fn draw_bands(s: &mut String, g: &Grid, levels: &[f64], f: &Frame) {
-    if levels.len() < 2 {
+    if levels.len() < 2 || g.x.len() < 2 || g.y.len() < 2 {
         return;
     }
-    for j in 0..g.y.len().saturating_sub(1) {
-        let (ya, yb) = (f.y.map(g.y[j]), f.y.map(g.y[j + 1]));
-        let mut i = 0;
-        while i + 1 < g.x.len() {
-            let cell =
-                |i: usize| (g.z[j][i] + g.z[j][i + 1] + g.z[j + 1][i] + g.z[j + 1][i + 1]) / 4.0;
-            let b = band_of(cell(i), levels);
-            let mut k = i + 1;
-            while k + 1 < g.x.len() && band_of(cell(k), levels) == b {
-                k += 1;
+    let rect = |s: &mut String, x0: f64, x1: f64, y0: f64, y1: f64, col: &str| {
+        let (xa, xb, ya, yb) = (f.x.map(x0), f.x.map(x1), f.y.map(y0), f.y.map(y1));
+        let _ = writeln!(
+            s,
+            r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{col}"/>"#,
+            xa.min(xb),
+            ya.min(yb),
+            (xb - xa).abs(),
+            (yb - ya).abs()
+        );
+    };
+    let (nx, ny) = (g.x.len(), g.y.len());
+    s.push_str("<g shape-rendering=\"crispEdges\">\n");
+    rect(
+        s,
+        g.x[0],
+        g.x[nx - 1],
+        g.y[0],
+        g.y[ny - 1],
+        &band_colour(0, levels),
+    );
+    let mut edges = vec![];
+    for k in 1..levels.len() - 1 {
+        let (lv, col) = (levels[k], band_colour(k, levels));
+        let mut d = String::new();
+        for j in 0..ny - 1 {
+            let corners = |i: usize| {
+                [
+                    (g.x[i], g.y[j], g.z[j][i]),
+                    (g.x[i + 1], g.y[j], g.z[j][i + 1]),
+                    (g.x[i + 1], g.y[j + 1], g.z[j + 1][i + 1]),
+                    (g.x[i], g.y[j + 1], g.z[j + 1][i]),
+                ]
+            };
+            let full = |i: usize| corners(i).iter().all(|c| c.2 >= lv);
+            let mut i = 0;
+            while i < nx - 1 {
+                if full(i) {
+                    let start = i;
+                    while i < nx - 1 && full(i) {
+                        i += 1;
+                    }
+                    rect(s, g.x[start], g.x[i], g.y[j], g.y[j + 1], &col);
+                    continue;
+                }
+                let poly = cell_region(&corners(i), lv);
+                if poly.len() >= 3 {
+                    for (n, (x, y)) in poly.iter().enumerate() {
+                        let _ = write!(
+                            d,
+                            "{}{:.2} {:.2}",
+                            if n == 0 { 'M' } else { 'L' },
+                            f.x.map(*x),
+                            f.y.map(*y)
+                        );
+                    }
+                    d.push('Z');
+                }
+                i += 1;
             }
-            let (xa, xb) = (f.x.map(g.x[i]), f.x.map(g.x[k]));
-            let _ = writeln!(
-                s,
-                r#"<rect x="{xa:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}" stroke="{}" stroke-width="0.3"/>"#,
-                ya.min(yb),
-                xb - xa,
-                (ya - yb).abs(),
-                band_colour(b, levels),
-                band_colour(b, levels)
-            );
-            i = k;
         }
+        edges.push((d, col));
+    }
+    s.push_str("</g>\n");
+    for (d, col) in edges.iter().filter(|(d, _)| !d.is_empty()) {
+        let _ = writeln!(
+            s,
+            r#"<path d="{d}" fill="{col}" stroke="{col}" stroke-width="0.6"/>"#
+        );
     }
 }
 
