@@ -528,3 +528,19 @@ fn table6_path_from_table2_ranges() {
     assert_eq!(check(false), [true, true, false, false, false]);
     assert_eq!(check(true), [false, false, true, true, true]);
 }
+
+/// `calibrate --demo` runs the whole chain on a known surface and writes the report.
+#[test]
+fn cli_calibrate_demo_writes_report() {
+    let dir = std::env::temp_dir().join(format!("clumpdem-cal-demo-{}", std::process::id()));
+    std::fs::remove_dir_all(&dir).ok();
+    let d = dir.display().to_string();
+    let (ok, out, err) = clumpdem(&["calibrate", "--demo", "--quiet", "--out", &d]);
+    assert!(ok, "{err}");
+    assert!(out.trim().ends_with("report.md"));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("Selected: **E, G, H**") && md.contains("Verification at the optimum"));
+    let (ok, _, err) = clumpdem(&["calibrate", "--out", &d]);
+    assert!(!ok && err.contains("--demo"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

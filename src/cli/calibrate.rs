@@ -8,15 +8,18 @@ use clumpdem::study::chain::{self, ChainConfig, FactorSpec, Stage};
 use clumpdem::study::report::{self, Reference};
 use std::path::PathBuf;
 
+/// The paper's Table 2 (PB factors and levels).
+const TABLE2: &str = include_str!("../../assets/paper/table2_pb_levels.csv");
+
 /// Arguments of `clumpdem calibrate`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Output folder: one campaign CSV per stage (resumable), report.md and figures.
     #[arg(long)]
     out: PathBuf,
-    /// Screening factors and levels (paper Table 2 layout).
-    #[arg(long, default_value = "assets/paper/table2_pb_levels.csv")]
-    levels: PathBuf,
+    /// Screening factors and levels (paper Table 2 layout; default: the paper's Table 2).
+    #[arg(long)]
+    levels: Option<PathBuf>,
     /// Target angle of repose, deg.
     #[arg(long, default_value_t = 24.57)]
     target: f64,
@@ -57,7 +60,11 @@ pub fn run(a: Args) -> Result<()> {
              stand-in (plug the engine in through study::chain::campaign_evaluator)"
         );
     }
-    let cfg = ChainConfig::paper(FactorSpec::from_csv(&a.levels)?, a.target);
+    let factors = match &a.levels {
+        Some(p) => FactorSpec::from_csv(p)?,
+        None => FactorSpec::from_csv_str(TABLE2, "paper Table 2")?,
+    };
+    let cfg = ChainConfig::paper(factors, a.target);
     let cc = CampaignConfig {
         replicates: a.replicates,
         seed: a.seed,

@@ -60,12 +60,17 @@ impl FactorSpec {
     /// Read factor specs from a Table 2 layout CSV: `factor,name,low,middle,high[,unit]`.
     pub fn from_csv(path: impl AsRef<Path>) -> Result<Vec<FactorSpec>> {
         let path = path.as_ref();
-        let coding = Coding::from_csv(path)?;
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_csv_str(&text, &path.display().to_string())
+    }
+
+    /// Parse a Table 2 layout from text; `source` names it in messages.
+    pub fn from_csv_str(text: &str, source: &str) -> Result<Vec<FactorSpec>> {
+        let coding = Coding::from_csv_str(text, source)?;
         let mut rdr = csv::Reader::from_reader(text.as_bytes());
         let h = rdr
             .headers()
-            .map_err(|e| Error::invalid(format!("{}: {e}", path.display())))?
+            .map_err(|e| Error::invalid(format!("{source}: {e}")))?
             .clone();
         let nc = h.iter().position(|c| c == "name");
         let descs: Vec<String> = rdr

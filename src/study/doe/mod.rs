@@ -60,3 +60,35 @@ pub fn fit_design(kind: DesignKind, data: &DesignData) -> Result<Fit> {
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn central_composite_fits_with_axial_points() {
+        let d = central_composite(3, Alpha::Rotatable, 6).unwrap();
+        let truth = |x: &[f64]| 5.0 + x[0] - x[1] * x[2] + 0.3 * x[2] * x[2];
+        let mut y: Vec<f64> = d.points.iter().map(|x| truth(x)).collect();
+        let n = y.len();
+        y[n - 1] += 0.02;
+        y[n - 2] -= 0.02;
+        let f: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+        let data = DesignData::new(f.clone(), "y", d.points.clone(), y).unwrap();
+        let Fit::Surface(s) = fit_design(DesignKind::CentralComposite, &data).unwrap() else {
+            panic!("CCD gives a surface fit")
+        };
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        assert!((s.coefficients["b*c"] + 1.0).abs() < 1e-3);
+        // the same points are not a Box-Behnken design: the axial levels are out of range
+        let e = fit_design(DesignKind::BoxBehnken, &data)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("1.68") && e.contains("[-1, 1]"), "{e}");
+        // a point beyond the largest allowed alpha is refused for a CCD too
+        let mut p = d.points.clone();
+        p[8][0] = -2.0;
+        let bad = DesignData::new(f, "y", p, vec![1.0; n]).unwrap();
+        assert!(fit_design(DesignKind::CentralComposite, &bad).is_err());
+    }
+}
