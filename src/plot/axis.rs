@@ -27,7 +27,7 @@ impl Scale {
 /// A tick step near `span / target` from the 1-2-2.5-5 sequence (Heckbert, "Nice numbers for
 /// graph labels", Graphics Gems, 1990).
 pub fn nice_step(span: f64, target: usize) -> f64 {
-    if !(span > 0.0) || !span.is_finite() {
+    if span.is_nan() || span <= 0.0 || !span.is_finite() {
         return 1.0;
     }
     let raw = span / target.max(1) as f64;

@@ -427,7 +427,7 @@ where
     };
     let io_results: Vec<Result<()>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..config.threads.min(todo.len().max(1)))
-            .map(|_| s.spawn(&worker))
+            .map(|_| s.spawn(worker))
             .collect();
         handles
             .into_iter()
