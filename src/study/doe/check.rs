@@ -163,7 +163,8 @@ fn check_balance(data: &DesignData) -> Vec<String> {
     w
 }
 
-/// Two-level screening checks: levels +-1, balanced and orthogonal columns, no repeated runs.
+/// Two-level screening checks: levels +-1, balanced and orthogonal columns, and no repeated
+/// runs (when `2^k >= n`, so that the runs can all differ).
 fn check_screening(data: &DesignData) -> Vec<String> {
     let mut w = vec![];
     for (j, f) in data.factors.iter().enumerate() {
@@ -191,7 +192,9 @@ fn check_screening(data: &DesignData) -> Vec<String> {
             }
         }
     }
-    for (x, idx) in group_runs(data) {
+    // with 2^k < n runs some points must repeat; otherwise a repeat is suspicious
+    let distinct_possible = k >= 63 || (1usize << k) >= data.n_runs();
+    for (x, idx) in group_runs(data).into_iter().filter(|_| distinct_possible) {
         if idx.len() > 1 {
             let runs: Vec<&str> = idx.iter().map(|&i| data.runs[i].as_str()).collect();
             w.push(format!(
@@ -240,6 +243,27 @@ mod tests {
             all.contains("factor G has 5 runs at -1 and 3 at +1"),
             "{all}"
         );
+    }
+
+    #[test]
+    fn screening_checks_name_factors_and_runs() {
+        let d = crate::study::doe::design::plackett_burman_runs(12, 8).unwrap();
+        let f: Vec<String> = "ABCDEFGH".chars().map(String::from).collect();
+        let ok = DesignData::new(f.clone(), "y", d.points.clone(), vec![1.0; 12]).unwrap();
+        assert!(check_design(DesignKind::PlackettBurman, &ok).is_empty());
+        let mut p = d.points.clone();
+        p[0][1] = -p[0][1];
+        p[5][2] = 0.5;
+        p[7] = p[6].clone();
+        let bad = DesignData::new(f, "y", p, vec![1.0; 12]).unwrap();
+        let w = check_design(DesignKind::PlackettBurman, &bad).join("\n");
+        assert!(
+            w.contains("factor C: run 6 not at a two-level setting"),
+            "{w}"
+        );
+        assert!(w.contains("factor B has"), "{w}");
+        assert!(w.contains("factors A and B are not orthogonal"), "{w}");
+        assert!(w.contains("duplicated point: runs 7 and 8"), "{w}");
     }
 
     #[test]

@@ -425,6 +425,27 @@ mod tests {
     }
 
     #[test]
+    fn nearest_point_on_a_face_of_the_box() {
+        // x + y + 2z = 3.5: the nearest point to the origin, (7/12)(1, 1, 2), lies outside the
+        // box; inside it the nearest is on the face z = 1: (0.75, 0.75, 1).
+        let m = Polynomial {
+            factors: vec!["x".into(), "y".into(), "z".into()],
+            intercept: 0.0,
+            terms: vec![
+                (Term::Linear(0), 1.0),
+                (Term::Linear(1), 1.0),
+                (Term::Linear(2), 2.0),
+            ],
+        };
+        let bx = CodedBox::unit(3);
+        let s = level_set(&m, 3.5, &bx, 41);
+        let n = nearest_on_level_set(&m, 3.5, &bx, &s, &[0.0; 3]).unwrap();
+        for (a, b) in n.iter().zip([0.75, 0.75, 1.0]) {
+            assert!((a - b).abs() < 1e-6, "{n:?}");
+        }
+    }
+
+    #[test]
     fn unreachable_target_gives_empty_set() {
         let m = sphere();
         let s = level_set(&m, 5.0, &CodedBox::unit(3), 21);
