@@ -23,6 +23,8 @@ enum Command {
     /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
     #[command(subcommand)]
     Doe(cli::doe::Command),
+    /// Calibrate like the paper: PB, steepest ascent, BBD, optimum, verification, report.
+    Calibrate(cli::calibrate::Args),
 }
 
 fn main() {
@@ -32,6 +34,7 @@ fn main() {
         Command::Doe(c) => cli::doe::run(c),
         Command::Impact(a) => cli::impact::run(a),
         Command::Repose(a) => cli::repose::run(a),
+        Command::Calibrate(a) => cli::calibrate::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

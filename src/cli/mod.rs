@@ -1,5 +1,6 @@
 //! One module per subcommand: argument struct and `run`.
 
+pub mod calibrate;
 pub mod clump;
 pub mod doe;
 pub mod impact;
