@@ -35,9 +35,7 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
     for f in factories.iter_mut() {
         f.update(world)?;
     }
-    if world.needs_rebuild() {
-        world.rebuild_lists();
-    }
+    world.update_lists();
     let stats = compute_forces(world)?;
     second_half(world);
     check_finite(world)?;

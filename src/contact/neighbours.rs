@@ -140,23 +140,28 @@ impl ClumpGrid {
     }
 
     /// Call `f` with every sphere whose centre may lie within `reach` of `p` (body frame).
-    pub fn for_each_near(&self, p: &Vec3, reach: f64, mut f: impl FnMut(u32)) {
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
+    pub fn for_each_near(&self, p: &Vec3, reach: f64, f: impl FnMut(u32)) {
+        self.for_each_in_box(&(p - Vec3::repeat(reach)), &(p + Vec3::repeat(reach)), f);
+    }
+
+    /// Call `f` with every sphere whose cell meets the box [lo, hi] (body frame).
+    pub fn for_each_in_box(&self, lo: &Vec3, hi: &Vec3, mut f: impl FnMut(u32)) {
+        let mut l = [0usize; 3];
+        let mut h = [0usize; 3];
         for k in 0..3 {
-            let a = ((p[k] - reach - self.origin[k]) / self.cell).floor();
-            let b = ((p[k] + reach - self.origin[k]) / self.cell).floor();
+            let a = ((lo[k] - self.origin[k]) / self.cell).floor();
+            let b = ((hi[k] - self.origin[k]) / self.cell).floor();
             if b < 0.0 || a > (self.dims[k] - 1) as f64 {
                 return;
             }
-            lo[k] = a.max(0.0) as usize;
-            hi[k] = (b as usize).min(self.dims[k] - 1);
+            l[k] = a.max(0.0) as usize;
+            h[k] = (b as usize).min(self.dims[k] - 1);
         }
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
+        for z in l[2]..=h[2] {
+            for y in l[1]..=h[1] {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                let s = self.starts[row + lo[0]] as usize;
-                let e = self.starts[row + hi[0] + 1] as usize;
+                let s = self.starts[row + l[0]] as usize;
+                let e = self.starts[row + h[0] + 1] as usize;
                 for &i in &self.items[s..e] {
                     f(i);
                 }
@@ -179,34 +184,59 @@ pub struct BodyView<'a> {
     pub grid: &'a ClumpGrid,
     /// Bounding radius about the centre of mass.
     pub bounding_radius: f64,
+    /// Half extents of the body-frame box that holds every sphere.
+    pub half_extents: Vec3,
 }
 
 /// Push every sphere pair (i of a, j of b; local indices) closer than `skin` surface to surface.
+///
+/// Culling: a's spheres are taken from a's grid inside the box (in a's frame) that holds b's
+/// oriented box grown by the reach; each is then tested against b's oriented box and only then
+/// looked up in b's grid.
 pub fn sphere_pairs_within(a: &BodyView, b: &BodyView, skin: f64, out: &mut Vec<(u32, u32)>) {
     let d = b.pos - a.pos;
     if d.norm() > a.bounding_radius + b.bounding_radius + skin {
         return;
     }
-    // B's centre in A's frame; A's spheres near B's bounding sphere
-    let b_in_a = a.rot.transpose() * d;
-    let reach_a = b.bounding_radius + skin + a.grid.max_radius();
-    let rel = b.rot.transpose() * a.rot; // A frame -> B frame rotation
+    let rel = b.rot.transpose() * a.rot; // a's frame -> b's frame
     let a_in_b = b.rot.transpose() * (-d);
-    let reach_b = skin + a.grid.max_radius() + b.grid.max_radius();
-    a.grid.for_each_near(&b_in_a, reach_a, |i| {
-        let ca = a.centers[i as usize];
-        let ra = a.radii[i as usize];
-        if (ca - b_in_a).norm() > b.bounding_radius + ra + skin {
-            return;
-        }
-        let p = rel * ca + a_in_b; // sphere i in B's frame
-        b.grid.for_each_near(&p, reach_b, |j| {
-            let dist = (b.centers[j as usize] - p).norm();
-            if dist < ra + b.radii[j as usize] + skin {
-                out.push((i, j));
+    let b_in_a = a.rot.transpose() * d;
+    let reach = skin + a.grid.max_radius() + b.grid.max_radius();
+    let hb = b.half_extents + Vec3::repeat(reach);
+    let ext = rel.transpose().abs() * hb; // b's grown box as an axis-aligned box in a's frame
+    a.grid
+        .for_each_in_box(&(b_in_a - ext), &(b_in_a + ext), |i| {
+            let ca = a.centers[i as usize];
+            let p = rel * ca + a_in_b; // sphere i in b's frame
+            if p.x.abs() > hb.x || p.y.abs() > hb.y || p.z.abs() > hb.z {
+                return;
             }
+            let ra = a.radii[i as usize];
+            b.grid.for_each_near(&p, reach, |j| {
+                let dist = (b.centers[j as usize] - p).norm();
+                if dist < ra + b.radii[j as usize] + skin {
+                    out.push((i, j));
+                }
+            });
         });
-    });
+}
+
+/// Merge two lists sorted by `key` into one sorted list.
+pub fn merge_sorted<T: Copy, K: Ord>(x: Vec<T>, y: Vec<T>, key: impl Fn(&T) -> K) -> Vec<T> {
+    let mut out = Vec::with_capacity(x.len() + y.len());
+    let (mut i, mut j) = (0, 0);
+    while i < x.len() && j < y.len() {
+        if key(&x[i]) <= key(&y[j]) {
+            out.push(x[i]);
+            i += 1;
+        } else {
+            out.push(y[j]);
+            j += 1;
+        }
+    }
+    out.extend_from_slice(&x[i..]);
+    out.extend_from_slice(&y[j..]);
+    out
 }
 
 #[cfg(test)]

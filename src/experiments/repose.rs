@@ -490,7 +490,9 @@ pub fn run_repose(
 pub fn load_clump(cfg: &ReposeConfig) -> Result<ClumpModel> {
     match &cfg.clump {
         ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
-        ClumpSource::File { path } => crate::clump::read_model(path, Some(cfg.seed_material.density)),
+        ClumpSource::File { path } => {
+            crate::clump::read_model(path, Some(cfg.seed_material.density))
+        }
     }
 }
 

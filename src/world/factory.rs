@@ -182,31 +182,14 @@ impl Factory {
 /// Whether a seed of `seed_type` at (p, q) overlaps no existing seed and no wall.
 pub fn fits(world: &World, seed_type: usize, p: &Vec3, q: &UnitQuaternion<f64>) -> bool {
     let t = &world.seed_types[seed_type];
-    let r = t.first_sphere..t.first_sphere + t.sphere_count;
-    let probe = crate::contact::neighbours::BodyView {
-        pos: *p,
-        rot: q.to_rotation_matrix().into_inner(),
-        centers: &world.sphere_centers[r.clone()],
-        radii: &world.sphere_radii[r],
-        grid: &t.grid,
-        bounding_radius: t.bounding_radius,
-    };
+    let probe = world.view_of(seed_type, *p, q.to_rotation_matrix().into_inner());
     let mut hits = Vec::new();
     for i in world.alive_seeds() {
         let ti = &world.seed_types[world.bodies.seed_type[i] as usize];
         if (world.bodies.pos[i] - p).norm() > t.bounding_radius + ti.bounding_radius {
             continue;
         }
-        let ri = ti.first_sphere..ti.first_sphere + ti.sphere_count;
-        let other = crate::contact::neighbours::BodyView {
-            pos: world.bodies.pos[i],
-            rot: world.bodies.rot[i],
-            centers: &world.sphere_centers[ri.clone()],
-            radii: &world.sphere_radii[ri],
-            grid: &ti.grid,
-            bounding_radius: ti.bounding_radius,
-        };
-        sphere_pairs_within(&probe, &other, 0.0, &mut hits);
+        sphere_pairs_within(&probe, &world.view(i), 0.0, &mut hits);
         if !hits.is_empty() {
             return false;
         }

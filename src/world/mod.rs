@@ -22,7 +22,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
-use crate::contact::neighbours::{BodyView, ClumpGrid, SpherePair, WallPair};
+use crate::contact::neighbours::{
+    carry_history, merge_sorted, sphere_pairs_within, BodyView, ClumpGrid, SpherePair, WallPair,
+};
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
@@ -190,6 +192,9 @@ pub struct World {
     /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
     pub rebuild_every_step: bool,
     pub(crate) lists_valid: bool,
+    /// Bodies added since the last rebuild (their lists are built at the next update).
+    fresh: Vec<bool>,
+    removed_since_rebuild: bool,
 }
 
 fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
@@ -260,6 +265,8 @@ impl World {
             rebuilds: 0,
             rebuild_every_step: false,
             lists_valid: false,
+            fresh: vec![],
+            removed_since_rebuild: false,
         })
     }
 
@@ -494,7 +501,8 @@ impl World {
         b.ref_q.push(q);
         b.handle.push(handle);
         b.collider.push(collider);
-        self.lists_valid = false;
+        self.fresh.resize(id + 1, false);
+        self.fresh[id] = true;
         Ok(id)
     }
 
@@ -515,7 +523,7 @@ impl World {
             &mut Default::default(),
             true,
         );
-        self.lists_valid = false;
+        self.removed_since_rebuild = true;
     }
 
     /// Number of seeds still in the world.
@@ -559,87 +567,111 @@ impl World {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// A view of body `i` for the pair search.
-    fn view(&self, i: usize) -> BodyView<'_> {
-        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
+    /// A view of a seed of type `seed_type` at pose (`pos`, `rot`) for the pair search.
+    pub fn view_of(&self, seed_type: usize, pos: Vec3, rot: Matrix3<f64>) -> BodyView<'_> {
+        let t = &self.seed_types[seed_type];
         let r = t.first_sphere..t.first_sphere + t.sphere_count;
         BodyView {
-            pos: self.bodies.pos[i],
-            rot: self.bodies.rot[i],
+            pos,
+            rot,
             centers: &self.sphere_centers[r.clone()],
             radii: &self.sphere_radii[r],
             grid: &t.grid,
             bounding_radius: t.bounding_radius,
+            half_extents: Vec3::from(t.clump.half_extents()),
         }
     }
 
-    /// Whether some sphere may have moved more than half the skin since the last rebuild.
-    pub fn needs_rebuild(&self) -> bool {
+    /// A view of body `i` for the pair search.
+    pub fn view(&self, i: usize) -> BodyView<'_> {
+        self.view_of(
+            self.bodies.seed_type[i] as usize,
+            self.bodies.pos[i],
+            self.bodies.rot[i],
+        )
+    }
+
+    /// Largest distance any sphere of body `i` may have moved since its list was built (m).
+    fn body_displacement(&self, i: usize) -> f64 {
+        let b = &self.bodies;
+        let t = &self.seed_types[b.seed_type[i] as usize];
+        (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius
+    }
+
+    /// Largest distance any point of wall `w` may have moved since its list was built (m).
+    fn wall_displacement(&self, w: usize) -> f64 {
+        let wall = &self.walls[w];
+        if wall.motion.is_fixed() {
+            return 0.0;
+        }
+        let (a, b) = (&self.wall_ref[w], &self.wall_pose[w]);
+        (a.displacement - b.displacement).norm()
+            + a.rotation.angle_to(&b.rotation) * wall.shape.extent_about(&a.pivot)
+    }
+
+    /// Keep the contact lists valid: rebuild the lists of every body or wall that may have moved
+    /// more than a quarter of the skin since its list was built (pairs of two such movers stay
+    /// within 3/4 of the skin, pairs with one within 3/4, so nothing closer than the skin is
+    /// missed). Returns whether anything was rebuilt.
+    pub fn update_lists(&mut self) -> bool {
+        let n = self.bodies.pos.len();
         if !self.lists_valid || self.rebuild_every_step {
+            self.rebuild_lists();
             return true;
         }
-        let b = &self.bodies;
-        let mut body_max = 0.0f64;
-        for i in self.alive_seeds() {
-            let t = &self.seed_types[b.seed_type[i] as usize];
-            let d =
-                (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius;
-            body_max = body_max.max(d);
-        }
-        let mut wall_max = 0.0f64;
-        for (w, wall) in self.walls.iter().enumerate() {
-            if wall.motion.is_fixed() {
-                continue;
+        let quarter = 0.25 * self.skin;
+        let mut dirty = std::mem::take(&mut self.fresh);
+        dirty.resize(n, false);
+        let mut any = false;
+        for i in 0..n {
+            if self.bodies.alive[i] && (dirty[i] || self.body_displacement(i) > quarter) {
+                dirty[i] = true;
+                any = true;
             }
-            let (a, b) = (&self.wall_ref[w], &self.wall_pose[w]);
-            let d = (a.displacement - b.displacement).norm()
-                + a.rotation.angle_to(&b.rotation) * wall.shape.extent_about(&a.pivot);
-            wall_max = wall_max.max(d);
         }
-        body_max + body_max.max(wall_max) > self.skin
+        let moved: Vec<bool> = (0..self.walls.len())
+            .map(|w| self.wall_displacement(w) > quarter)
+            .collect();
+        any |= moved.iter().any(|m| *m) || self.removed_since_rebuild;
+        if any {
+            self.rebuild(&dirty, &moved);
+        }
+        self.fresh = vec![false; n];
+        any
     }
 
-    /// Rebuild the sphere-pair and sphere-wall lists (Rapier broad phase -> candidate body pairs
-    /// -> sphere pairs within the skin), carrying the contact history over.
+    /// Rebuild every list from scratch.
     pub fn rebuild_lists(&mut self) {
+        let n = self.bodies.pos.len();
+        let dirty = self.bodies.alive.clone();
+        let moved = vec![true; self.walls.len()];
+        self.rebuild(&dirty, &moved);
+        self.fresh = vec![false; n];
+        self.lists_valid = true;
+    }
+
+    /// Rebuild the lists of `dirty` bodies and `moved` walls (Rapier broad phase -> candidate
+    /// body pairs -> sphere pairs within the skin), keep the rest, carry the contact history.
+    fn rebuild(&mut self, dirty: &[bool], moved: &[bool]) {
+        use rayon::prelude::*;
         self.sync_rapier();
-        let mut pairs = Vec::with_capacity(self.pairs.len() + 16);
-        let mut wall_pairs = Vec::with_capacity(self.wall_pairs.len() + 16);
-        let mut local = Vec::new();
-        let nmat = self.materials.len() as u32;
+        let alive = &self.bodies.alive;
+        let owner = |c: u32| self.rapier.owners[c as usize];
+        let mut seed_jobs = Vec::new();
+        let mut mesh_jobs = Vec::new();
         for &(c1, c2) in &self.rapier.candidates {
-            let (o1, o2) = (
-                self.rapier.owners[c1 as usize],
-                self.rapier.owners[c2 as usize],
-            );
-            match (o1, o2) {
+            match (owner(c1), owner(c2)) {
                 (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => {
                     let (a, b) = (a.min(b), a.max(b));
-                    local.clear();
-                    crate::contact::neighbours::sphere_pairs_within(
-                        &self.view(a as usize),
-                        &self.view(b as usize),
-                        self.skin,
-                        &mut local,
-                    );
-                    let (ta, tb) = (
-                        &self.seed_types[self.bodies.seed_type[a as usize] as usize],
-                        &self.seed_types[self.bodies.seed_type[b as usize] as usize],
-                    );
-                    let coeff = ta.material as u32 * nmat + tb.material as u32;
-                    pairs.extend(local.iter().map(|&(i, j)| SpherePair {
-                        a,
-                        b,
-                        sa: ta.first_sphere as u32 + i,
-                        sb: tb.first_sphere as u32 + j,
-                        coeff,
-                        shear: Vec3::zeros(),
-                        roll: Vec3::zeros(),
-                    }));
+                    if dirty[a as usize] || dirty[b as usize] {
+                        seed_jobs.push((a, b));
+                    }
                 }
                 (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
                 | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => {
-                    self.wall_pairs_of(w as usize, s as usize, &mut wall_pairs);
+                    if dirty[s as usize] || moved[w as usize] {
+                        mesh_jobs.push((w, s));
+                    }
                 }
                 _ => {}
             }
@@ -648,73 +680,135 @@ impl World {
             if matches!(self.walls[w].shape, WallShape::Mesh(_)) {
                 continue;
             }
-            for i in 0..self.bodies.pos.len() {
-                if self.bodies.alive[i] {
-                    self.wall_pairs_of(w, i, &mut wall_pairs);
+            for i in 0..dirty.len() {
+                if alive[i] && (dirty[i] || moved[w]) {
+                    mesh_jobs.push((w as u32, i as u32));
                 }
             }
         }
-        pairs.sort_unstable_by_key(|p| p.key());
-        wall_pairs.sort_unstable_by_key(|p| p.key());
-        let copy_hist = |o: &SpherePair, n: &mut SpherePair| {
+        seed_jobs.sort_unstable();
+        mesh_jobs.sort_unstable();
+        let mut fresh: Vec<SpherePair> = seed_jobs
+            .par_iter()
+            .flat_map_iter(|&(a, b)| self.seed_pairs_of(a, b))
+            .collect();
+        let mut fresh_walls: Vec<WallPair> = mesh_jobs
+            .par_iter()
+            .flat_map_iter(|&(w, i)| self.wall_pairs_of(w as usize, i as usize))
+            .collect();
+        fresh.sort_unstable_by_key(|p| p.key());
+        fresh_walls.sort_unstable_by_key(|p| p.key());
+        let copy = |o: &SpherePair, n: &mut SpherePair| {
             n.shear = o.shear;
             n.roll = o.roll;
         };
-        crate::contact::neighbours::carry_history(&self.pairs, &mut pairs, |p| p.key(), copy_hist);
-        crate::contact::neighbours::carry_history(
+        carry_history(&self.pairs, &mut fresh, |p| p.key(), copy);
+        carry_history(
             &self.wall_pairs,
-            &mut wall_pairs,
+            &mut fresh_walls,
             |p| p.key(),
             |o, n| {
                 n.shear = o.shear;
                 n.roll = o.roll;
             },
         );
-        self.pairs = pairs;
-        self.wall_pairs = wall_pairs;
+        let kept: Vec<SpherePair> = self
+            .pairs
+            .iter()
+            .filter(|p| {
+                alive[p.a as usize]
+                    && alive[p.b as usize]
+                    && !dirty[p.a as usize]
+                    && !dirty[p.b as usize]
+            })
+            .copied()
+            .collect();
+        let kept_walls: Vec<WallPair> = self
+            .wall_pairs
+            .iter()
+            .filter(|p| {
+                alive[p.body as usize] && !dirty[p.body as usize] && !moved[p.wall as usize]
+            })
+            .copied()
+            .collect();
+        self.pairs = merge_sorted(kept, fresh, |p| p.key());
+        self.wall_pairs = merge_sorted(kept_walls, fresh_walls, |p| p.key());
         let b = &mut self.bodies;
-        b.ref_pos.clone_from(&b.pos);
-        b.ref_q.clone_from(&b.q);
-        self.wall_ref.clone_from(&self.wall_pose);
+        for i in 0..dirty.len() {
+            if dirty[i] {
+                b.ref_pos[i] = b.pos[i];
+                b.ref_q[i] = b.q[i];
+            }
+        }
+        for (w, m) in moved.iter().enumerate() {
+            if *m {
+                self.wall_ref[w] = self.wall_pose[w];
+            }
+        }
+        self.removed_since_rebuild = false;
         self.rebuilds += 1;
-        self.lists_valid = true;
     }
 
-    /// Push the sphere-wall pairs of seed `i` and wall `w` within the skin.
-    fn wall_pairs_of(&self, w: usize, i: usize, out: &mut Vec<WallPair>) {
+    /// The sphere pairs of seeds a < b within the skin.
+    fn seed_pairs_of(&self, a: u32, b: u32) -> Vec<SpherePair> {
+        let mut local = Vec::new();
+        sphere_pairs_within(
+            &self.view(a as usize),
+            &self.view(b as usize),
+            self.skin,
+            &mut local,
+        );
+        let ta = &self.seed_types[self.bodies.seed_type[a as usize] as usize];
+        let tb = &self.seed_types[self.bodies.seed_type[b as usize] as usize];
+        let coeff = (ta.material * self.materials.len() + tb.material) as u32;
+        local
+            .into_iter()
+            .map(|(i, j)| SpherePair {
+                a,
+                b,
+                sa: ta.first_sphere as u32 + i,
+                sb: tb.first_sphere as u32 + j,
+                coeff,
+                shear: Vec3::zeros(),
+                roll: Vec3::zeros(),
+            })
+            .collect()
+    }
+
+    /// The sphere-wall pairs of seed `i` and wall `w` within the skin.
+    fn wall_pairs_of(&self, w: usize, i: usize) -> Vec<WallPair> {
         let wall = &self.walls[w];
         let pose = &self.wall_pose[w];
         let t = &self.seed_types[self.bodies.seed_type[i] as usize];
         let reach = self.skin;
-        if !matches!(wall.shape, WallShape::Mesh(_))
-            && wall
-                .hit(pose, &self.bodies.pos[i], t.bounding_radius, reach)
-                .is_none()
-        {
-            // the whole body is farther than the skin; the plate test on the centre is not conclusive
-            if !matches!(
-                wall.shape,
-                WallShape::Plane {
-                    half_extents: Some(_),
-                    ..
-                }
-            ) {
-                return;
+        let pos = self.bodies.pos[i];
+        let near = match &wall.shape {
+            WallShape::Mesh(_) => true,
+            // a plate's edge test on the centre is not conclusive: test the infinite plane
+            WallShape::Plane { point, normal, .. } => {
+                let x0 = pose.to_initial(&pos);
+                (x0 - point).dot(normal).abs() < t.bounding_radius + reach
             }
+            WallShape::CylinderInner { .. } => {
+                wall.hit(pose, &pos, t.bounding_radius, reach).is_some()
+            }
+        };
+        if !near {
+            return Vec::new();
         }
         let coeff = (t.material * self.materials.len() + wall.material) as u32;
-        for (k, (x, r)) in self.seed_spheres(i).enumerate() {
-            if wall.hit(pose, &x, r, reach).is_some() {
-                out.push(WallPair {
-                    wall: w as u32,
-                    body: i as u32,
-                    sphere: (t.first_sphere + k) as u32,
-                    coeff,
-                    shear: Vec3::zeros(),
-                    roll: Vec3::zeros(),
-                });
-            }
-        }
+        self.seed_spheres(i)
+            .enumerate()
+            .filter(|(_, (x, r))| wall.hit(pose, x, *r, reach).is_some())
+            .map(|(k, _)| WallPair {
+                wall: w as u32,
+                body: i as u32,
+                sphere: (t.first_sphere + k) as u32,
+                coeff,
+                shear: Vec3::zeros(),
+                roll: Vec3::zeros(),
+            })
+            .collect()
     }
 
     /// Move Rapier's bodies and colliders to the current poses and update the broad phase.
