@@ -130,7 +130,7 @@ fn seed_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
     let b = &mut world.bodies;
     let (centers, radii) = (&world.sphere_centers, &world.sphere_radii);
     let (types, coeffs) = (&world.seed_types, &world.coeffs);
-    for p in world.pairs.iter_mut() {
+    for p in world.pairs.iter_mut().flat_map(|blk| blk.pairs.iter_mut()) {
         let (a, bb) = (p.a as usize, p.b as usize);
         let (ra, rb) = (radii[p.sa as usize], radii[p.sb as usize]);
         let xa = b.pos[a] + b.rot[a] * centers[p.sa as usize];
@@ -198,7 +198,11 @@ fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
     let b = &mut world.bodies;
     let (centers, radii) = (&world.sphere_centers, &world.sphere_radii);
     let (types, coeffs) = (&world.seed_types, &world.coeffs);
-    for p in world.wall_pairs.iter_mut() {
+    for p in world
+        .wall_pairs
+        .iter_mut()
+        .flat_map(|blk| blk.pairs.iter_mut())
+    {
         let i = p.body as usize;
         let r = radii[p.sphere as usize];
         let x = b.pos[i] + b.rot[i] * centers[p.sphere as usize];

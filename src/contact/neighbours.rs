@@ -58,6 +58,37 @@ impl WallPair {
     }
 }
 
+/// The listed sphere pairs of one body pair (or one wall and one body), sorted by key. A partial
+/// rebuild replaces whole blocks, so it costs O(blocks), not O(pairs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairBlock<T> {
+    /// (body a, body b) with a < b, or (wall, body).
+    pub key: (u32, u32),
+    /// The pairs, sorted by their key.
+    pub pairs: Vec<T>,
+}
+
+/// Merge `kept` blocks with `fresh` ones (both sorted by key, keys distinct) into one sorted list.
+pub fn merge_blocks<T>(kept: Vec<PairBlock<T>>, fresh: Vec<PairBlock<T>>) -> Vec<PairBlock<T>> {
+    let mut out = Vec::with_capacity(kept.len() + fresh.len());
+    let mut a = kept.into_iter().peekable();
+    let mut b = fresh.into_iter().peekable();
+    loop {
+        let take_a = match (a.peek(), b.peek()) {
+            (Some(x), Some(y)) => x.key <= y.key,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        out.push(if take_a {
+            a.next().unwrap()
+        } else {
+            b.next().unwrap()
+        });
+    }
+    out
+}
+
 /// Copy the history of pairs present in both sorted lists from `old` into `new`.
 pub fn carry_history<T: Copy, K: Ord>(
     old: &[T],
@@ -219,24 +250,6 @@ pub fn sphere_pairs_within(a: &BodyView, b: &BodyView, skin: f64, out: &mut Vec<
                 }
             });
         });
-}
-
-/// Merge two lists sorted by `key` into one sorted list.
-pub fn merge_sorted<T: Copy, K: Ord>(x: Vec<T>, y: Vec<T>, key: impl Fn(&T) -> K) -> Vec<T> {
-    let mut out = Vec::with_capacity(x.len() + y.len());
-    let (mut i, mut j) = (0, 0);
-    while i < x.len() && j < y.len() {
-        if key(&x[i]) <= key(&y[j]) {
-            out.push(x[i]);
-            i += 1;
-        } else {
-            out.push(y[j]);
-            j += 1;
-        }
-    }
-    out.extend_from_slice(&x[i..]);
-    out.extend_from_slice(&y[j..]);
-    out
 }
 
 #[cfg(test)]

@@ -23,7 +23,8 @@ use serde::{Deserialize, Serialize};
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
 use crate::contact::neighbours::{
-    carry_history, merge_sorted, sphere_pairs_within, BodyView, ClumpGrid, SpherePair, WallPair,
+    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, PairBlock, SpherePair,
+    WallPair,
 };
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
@@ -81,6 +82,8 @@ pub struct SeedType {
     pub bounding_radius: f64,
     /// Smallest principal inertia (kg m^2).
     pub min_inertia: f64,
+    /// Half extents of the body-frame box holding every sphere (m).
+    pub half_extents: Vec3,
     /// The Rapier compound shape of the surface balls, shared by every seed of the type.
     pub shape: SharedShape,
 }
@@ -179,10 +182,10 @@ pub struct World {
     /// Torque the seeds exert on each wall about its current pivot in the last step (N m).
     pub wall_torque: Vec<Vec3>,
     rapier: RapierParts,
-    /// Sphere pairs of touching-or-near bodies (sorted by key).
-    pub pairs: Vec<SpherePair>,
-    /// Sphere-wall pairs (sorted by key).
-    pub wall_pairs: Vec<WallPair>,
+    /// Sphere pairs of touching-or-near bodies, one block per body pair (sorted by key).
+    pub pairs: Vec<PairBlock<SpherePair>>,
+    /// Sphere-wall pairs, one block per (wall, body) (sorted by key).
+    pub wall_pairs: Vec<PairBlock<WallPair>>,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
@@ -387,6 +390,7 @@ impl World {
             sphere_count: centers.len(),
             grid: ClumpGrid::new(&centers, &radii),
             bounding_radius: clump.bounding_radius(),
+            half_extents: Vec3::from(clump.half_extents()),
             min_inertia: clump
                 .principal_inertia
                 .iter()
@@ -578,7 +582,7 @@ impl World {
             radii: &self.sphere_radii[r],
             grid: &t.grid,
             bounding_radius: t.bounding_radius,
-            half_extents: Vec3::from(t.clump.half_extents()),
+            half_extents: t.half_extents,
         }
     }
 
@@ -688,51 +692,54 @@ impl World {
         }
         seed_jobs.sort_unstable();
         mesh_jobs.sort_unstable();
-        let mut fresh: Vec<SpherePair> = seed_jobs
+        let fresh: Vec<PairBlock<SpherePair>> = seed_jobs
             .par_iter()
-            .flat_map_iter(|&(a, b)| self.seed_pairs_of(a, b))
+            .filter_map(|&(a, b)| {
+                let mut pairs = self.seed_pairs_of(a, b);
+                pairs.sort_unstable_by_key(|p| p.key());
+                block_with_history(
+                    &self.pairs,
+                    (a, b),
+                    pairs,
+                    |p| p.key(),
+                    |o, n| {
+                        n.shear = o.shear;
+                        n.roll = o.roll;
+                    },
+                )
+            })
             .collect();
-        let mut fresh_walls: Vec<WallPair> = mesh_jobs
+        let fresh_walls: Vec<PairBlock<WallPair>> = mesh_jobs
             .par_iter()
-            .flat_map_iter(|&(w, i)| self.wall_pairs_of(w as usize, i as usize))
+            .filter_map(|&(w, i)| {
+                let pairs = self.wall_pairs_of(w as usize, i as usize);
+                block_with_history(
+                    &self.wall_pairs,
+                    (w, i),
+                    pairs,
+                    |p| p.key(),
+                    |o, n| {
+                        n.shear = o.shear;
+                        n.roll = o.roll;
+                    },
+                )
+            })
             .collect();
-        fresh.sort_unstable_by_key(|p| p.key());
-        fresh_walls.sort_unstable_by_key(|p| p.key());
-        let copy = |o: &SpherePair, n: &mut SpherePair| {
-            n.shear = o.shear;
-            n.roll = o.roll;
+        let keep = |a: u32, b: u32| {
+            alive[a as usize] && alive[b as usize] && !dirty[a as usize] && !dirty[b as usize]
         };
-        carry_history(&self.pairs, &mut fresh, |p| p.key(), copy);
-        carry_history(
-            &self.wall_pairs,
-            &mut fresh_walls,
-            |p| p.key(),
-            |o, n| {
-                n.shear = o.shear;
-                n.roll = o.roll;
-            },
-        );
-        let kept: Vec<SpherePair> = self
-            .pairs
-            .iter()
-            .filter(|p| {
-                alive[p.a as usize]
-                    && alive[p.b as usize]
-                    && !dirty[p.a as usize]
-                    && !dirty[p.b as usize]
-            })
-            .copied()
+        let kept: Vec<_> = std::mem::take(&mut self.pairs)
+            .into_iter()
+            .filter(|k| keep(k.key.0, k.key.1))
             .collect();
-        let kept_walls: Vec<WallPair> = self
-            .wall_pairs
-            .iter()
-            .filter(|p| {
-                alive[p.body as usize] && !dirty[p.body as usize] && !moved[p.wall as usize]
+        let kept_walls: Vec<_> = std::mem::take(&mut self.wall_pairs)
+            .into_iter()
+            .filter(|k| {
+                alive[k.key.1 as usize] && !dirty[k.key.1 as usize] && !moved[k.key.0 as usize]
             })
-            .copied()
             .collect();
-        self.pairs = merge_sorted(kept, fresh, |p| p.key());
-        self.wall_pairs = merge_sorted(kept_walls, fresh_walls, |p| p.key());
+        self.pairs = merge_blocks(kept, fresh);
+        self.wall_pairs = merge_blocks(kept_walls, fresh_walls);
         let b = &mut self.bodies;
         for i in 0..dirty.len() {
             if dirty[i] {
@@ -890,4 +897,22 @@ impl World {
     pub fn rapier_bodies(&self) -> &RigidBodySet {
         &self.rapier.bodies
     }
+}
+
+/// A block of `pairs` under `key`, with the history of the matching pairs of the old block of
+/// the same key (found by binary search in the sorted `old`); `None` when empty.
+fn block_with_history<T: Copy, K: Ord>(
+    old: &[PairBlock<T>],
+    key: (u32, u32),
+    mut pairs: Vec<T>,
+    pair_key: impl Fn(&T) -> K,
+    copy: impl Fn(&T, &mut T),
+) -> Option<PairBlock<T>> {
+    if pairs.is_empty() {
+        return None;
+    }
+    if let Ok(k) = old.binary_search_by_key(&key, |b| b.key) {
+        carry_history(&old[k].pairs, &mut pairs, pair_key, copy);
+    }
+    Some(PairBlock { key, pairs })
 }
