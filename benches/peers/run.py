@@ -33,6 +33,7 @@ import json
 import math
 import os
 import re
+import resource
 import shutil
 import string
 import subprocess
@@ -146,6 +147,11 @@ def dump_to_csv(dump, csv):
     return step, n
 
 
+def child_cpu():
+    u = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return u.ru_utime + u.ru_stime
+
+
 def peer(*args):
     r = subprocess.run([PEER, *map(str, args)], capture_output=True, text=True,
                        env=dict(os.environ, RUST_BACKTRACE="0"))
@@ -201,10 +207,10 @@ def run_liggghts(exe, clump, dt, sched, a, rep, wd):
     for d in ("bed.dump", "final.dump"):
         if os.path.exists(os.path.join(wd, d)):
             os.remove(os.path.join(wd, d))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), child_cpu()
     r = subprocess.run([exe, "-in", inp, "-echo", "none", "-nocite"], cwd=wd,
                        capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, child_cpu() - c0
     with open(os.path.join(wd, "screen.txt"), "w") as f:
         f.write(r.stdout + r.stderr)
     if r.returncode != 0 or "ERROR" in r.stdout:
@@ -221,18 +227,21 @@ def run_liggghts(exe, clump, dt, sched, a, rep, wd):
     m = peer("measure", "--spheres", os.path.join(wd, "final.csv"),
              "--bed", os.path.join(wd, "bed.csv"))
     return dict(code="liggghts", replicate=rep, steps=steps, time_step_s=dt,
-                wall_time_s=wall, loop_time_s=loop_time, spheres_final=n_sph, atoms=atoms,
+                wall_time_s=wall, loop_time_s=loop_time, cpu_time_s=cpu,
+                clump_spheres=clump["spheres"], spheres_final=n_sph, atoms=atoms,
                 sphere_steps_per_s=INSERT["seeds"] * clump["spheres"] * steps / loop_time,
                 bed=m["bed"], final=m["final"])
 
 
 def run_ours(clump, dt, sched, a, rep, wd):
+    c0 = child_cpu()
     r = peer("run", "--clump", clump["file"], "--seed", 1 + rep, "--dt", repr(dt),
              "--t-lift", a.t_lift, "--t-end", a.t_end, "--lift-speed", a.lift_speed,
              "--lift-height", a.lift_height, "--attractive", a.attractive, "--out", wd)
     if r["steps"] != sched[3] or r["lift_step"] != sched[0]:
         die(f"our steps {r['steps']} (lift at {r['lift_step']}) != schedule {sched}")
     r["replicate"] = rep
+    r["cpu_time_s"] = child_cpu() - c0
     return r
 
 
@@ -253,6 +262,9 @@ def summary(runs):
         wall=mean_sd(g(lambda r: r.get("loop_time_s", r["wall_time_s"])))[0],
         steps=runs[0]["steps"],
         rate=mean_sd(g(lambda r: r["sphere_steps_per_s"]))[0],
+        cpu=mean_sd(g(lambda r: r["cpu_time_s"]))[0],
+        cpu_rate=mean_sd(g(lambda r: INSERT["seeds"] * r["clump_spheres"] * r["steps"]
+                           / r["cpu_time_s"]))[0],
         bed=mean_sd(g(lambda r: r["bed"]["bed_height_centroid_m"] * 1e3)),
         top=mean_sd(g(lambda r: r["bed"]["bed_top_p95_m"] * 1e3)),
         angle=mean_sd(ang),
@@ -313,14 +325,15 @@ def main():
         results["sizes"][n] = res
         rows = [(name, summary(rs)) for name, rs in (("LIGGGHTS 3.8 (1 rank)", lig),
                                                       (f"clumpdem ({a.attractive}, 1 thread)", ours)) if rs]
-        print(f"\n{'code':28} {'reps':>4} {'wall s':>8} {'steps':>7} {'Msph-st/s':>9} "
+        print(f"\n{'code':28} {'reps':>4} {'wall s':>8} {'cpu s':>7} {'steps':>7} {'Msph-st/s':>9} {'per cpu-s':>9} "
               f"{'bed mm':>13} {'top p95 mm':>13} {'angle deg':>13} {'pile h mm':>13}")
         for name, s in rows:
-            print(f"{name:28} {s['n']:>4} {s['wall']:>8.1f} {s['steps']:>7} {s['rate'] / 1e6:>9.2f} "
+            print(f"{name:28} {s['n']:>4} {s['wall']:>8.1f} {s['cpu']:>7.1f} {s['steps']:>7} {s['rate'] / 1e6:>9.2f} {s['cpu_rate'] / 1e6:>9.2f} "
                   f"{fmt(s['bed']):>13} {fmt(s['top']):>13} {fmt(s['angle'], 2):>13} {fmt(s['height']):>13}")
         if lig and ours:
             sl, so = rows[0][1], rows[1][1]
-            print(f"ratio ours/LIGGGHTS (sphere-steps/s): {so['rate'] / sl['rate']:.2f}; "
+            print(f"ratio ours/LIGGGHTS (sphere-steps/s): {so['rate'] / sl['rate']:.2f} wall, "
+                  f"{so['cpu_rate'] / sl['cpu_rate']:.2f} cpu; "
                   f"bed difference {so['bed'][0] - sl['bed'][0]:+.1f} mm, angle difference "
                   f"{so['angle'][0] - sl['angle'][0]:+.2f} deg")
             res["ratio"] = so["rate"] / sl["rate"]
