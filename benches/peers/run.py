@@ -290,6 +290,8 @@ def main():
     p.add_argument("--lift-height", type=float, default=0.15, help="m")
     p.add_argument("--attractive", default="clamp", choices=["clamp", "allow"],
                    help="our normal-force rule (LIGGGHTS's default lets the damped force pull)")
+    p.add_argument("--first-replicate", type=int, default=0,
+                   help="index of the first replicate (to add replicates to an earlier set)")
     p.add_argument("--skip-liggghts", action="store_true")
     p.add_argument("--skip-ours", action="store_true")
     p.add_argument("--quick", action="store_true", help="0.4 s smoke test of the pipeline")
@@ -311,12 +313,12 @@ def main():
               f"{clump['min_radius_m'] * 1e3:.3f} mm, dt {dt:.4e} s (25 % Rayleigh), "
               f"{sched[3]} steps (lift at {sched[0]})", flush=True)
         lig, ours = [], []
-        for rep in range(0 if a.skip_liggghts else a.liggghts_replicates):
+        for rep in range(a.first_replicate, a.first_replicate + (0 if a.skip_liggghts else a.liggghts_replicates)):
             r = run_liggghts(exe, clump, dt, sched, a, rep, os.path.join(a.out, f"liggghts-{n}-{rep}"))
             print(f"  LIGGGHTS rep {rep}: {r['loop_time_s']:.1f} s, bed {r['bed']['bed_height_centroid_m']*1e3:.1f} mm, "
                   f"angle {r['final'].get('angle_deg', float('nan')):.2f} deg", flush=True)
             lig.append(r)
-        for rep in range(0 if a.skip_ours else a.ours_replicates):
+        for rep in range(a.first_replicate, a.first_replicate + (0 if a.skip_ours else a.ours_replicates)):
             r = run_ours(clump, dt, sched, a, rep, os.path.join(a.out, f"ours-{n}-{a.attractive}-{rep}"))
             print(f"  clumpdem rep {rep}: {r['wall_time_s']:.1f} s, bed {r['bed']['bed_height_centroid_m']*1e3:.1f} mm, "
                   f"angle {r['final'].get('angle_deg', float('nan')):.2f} deg", flush=True)
