@@ -38,6 +38,7 @@ import shutil
 import string
 import subprocess
 import sys
+import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -74,7 +75,9 @@ def check_tools():
             f"    cd {ROOT} && cargo build --release --example peer_scene",
             2,
         )
-    ver = subprocess.run([exe, "-h"], capture_output=True, text=True).stdout.splitlines()
+    # `-h` still writes log.liggghts into its working directory: run it in the temp folder
+    ver = subprocess.run([exe, "-log", "none", "-h"], capture_output=True, text=True,
+                         cwd=tempfile.gettempdir()).stdout.splitlines()
     return exe, next((l for l in ver if "Version" in l), "LIGGGHTS (version unknown)")
 
 
