@@ -58,7 +58,11 @@ impl Opts {
         Ok(Opts(v))
     }
     fn get(&self, k: &str) -> Option<&str> {
-        self.0.iter().rev().find(|(a, _)| a == k).map(|(_, b)| b.as_str())
+        self.0
+            .iter()
+            .rev()
+            .find(|(a, _)| a == k)
+            .map(|(_, b)| b.as_str())
     }
     fn f64_or(&self, k: &str, d: f64) -> Result<f64> {
         match self.get(k) {
@@ -96,7 +100,9 @@ fn union_mass_properties(sph: &[[f64; 4]], h: f64) -> (f64, [f64; 3], [[f64; 3];
             hi[k] = hi[k].max(s[k] + s[3]);
         }
     }
-    let n: Vec<usize> = (0..3).map(|k| ((hi[k] - lo[k]) / h).ceil() as usize).collect();
+    let n: Vec<usize> = (0..3)
+        .map(|k| ((hi[k] - lo[k]) / h).ceil() as usize)
+        .collect();
     let dv = h * h * h;
     let (mut m, mut s1, mut s2) = (0.0, [0.0; 3], [[0.0; 3]; 3]);
     for i in 0..n[0] {
@@ -132,7 +138,8 @@ fn union_mass_properties(sph: &[[f64; 4]], h: f64) -> (f64, [f64; 3], [[f64; 3];
             inertia[a][b] = -c;
         }
     }
-    let tr = (s2[0][0] + s2[1][1] + s2[2][2]) - m * (com[0].powi(2) + com[1].powi(2) + com[2].powi(2));
+    let tr =
+        (s2[0][0] + s2[1][1] + s2[2][2]) - m * (com[0].powi(2) + com[1].powi(2) + com[2].powi(2));
     for a in 0..3 {
         inertia[a][a] += tr;
     }
@@ -183,7 +190,10 @@ fn clump_model(path: &Path) -> Result<ClumpModel> {
     let (mass, com, inertia) = union_mass_properties(&sph, 5e-5);
     let off = inertia[0][1].abs() + inertia[0][2].abs() + inertia[1][2].abs();
     if off > 1e-3 * inertia[0][0] || com.iter().any(|c| c.abs() > 1e-5) {
-        bail!("{}: body frame is not principal / centred (com {com:?})", path.display());
+        bail!(
+            "{}: body frame is not principal / centred (com {com:?})",
+            path.display()
+        );
     }
     Ok(ClumpModel {
         name: path.file_stem().unwrap().to_string_lossy().into_owned(),
@@ -209,7 +219,11 @@ fn bed_height(sph: &[PileSphere], rc: f64) -> serde_json::Value {
         .filter(|s| s.center[0].hypot(s.center[1]) < rc && s.center[2] > -0.01)
         .collect();
     let w: f64 = inside.iter().map(|s| s.radius.powi(3)).sum();
-    let zc: f64 = inside.iter().map(|s| s.radius.powi(3) * s.center[2]).sum::<f64>() / w;
+    let zc: f64 = inside
+        .iter()
+        .map(|s| s.radius.powi(3) * s.center[2])
+        .sum::<f64>()
+        / w;
     let mut tops: Vec<f64> = inside.iter().map(|s| s.center[2] + s.radius).collect();
     tops.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let p95 = tops[((tops.len() as f64 * 0.95) as usize).min(tops.len() - 1)];
@@ -270,9 +284,8 @@ fn cmd_clump(o: &Opts) -> Result<()> {
 
 fn cmd_run(o: &Opts) -> Result<()> {
     let clump = clump_model(Path::new(o.req("clump")?))?;
-    let mut cfg = ReposeConfig::from_toml(include_str!(
-        "../assets/presets/peanut_verification.toml"
-    ))?;
+    let mut cfg =
+        ReposeConfig::from_toml(include_str!("../assets/presets/peanut_verification.toml"))?;
     cfg.vtk_interval = 0.0;
     cfg.seed = o.f64_or("seed", 1.0)? as u64;
     cfg.cylinder.lift_speed = o.f64_or("lift-speed", 0.1)?;

@@ -2,11 +2,14 @@
 //! neighbour-list upkeep, the contact law over the flat pair lists, the second half kick, and
 //! the blow-up checks.
 
-use crate::contact::law::{contact_force, reduced, ContactInput};
+use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
+use crate::contact::neighbours::{BlockTotal, SpherePair, WallPair};
 use crate::error::{Error, Result};
 use crate::integrate;
+use crate::material::PairCoefficients;
 use crate::world::factory::Factory;
 use crate::world::World;
+use crate::world::{Bodies, SeedType, Wall, WallPose};
 use crate::Vec3;
 
 /// What one step saw.
@@ -93,26 +96,41 @@ fn half_kick(world: &mut World) {
     }
 }
 
-/// Zero the accumulators and apply every listed contact.
+/// Apply every listed contact: blocks are evaluated in parallel (each summing its own pairs in
+/// order), then each body gathers its blocks in block order, so the result does not depend on
+/// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
-    let b = &mut world.bodies;
-    b.force.iter_mut().for_each(|f| *f = Vec3::zeros());
-    b.torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-    b.rolling.iter_mut().for_each(|t| *t = Vec3::zeros());
-    b.rolling_budget.iter_mut().for_each(|t| *t = 0.0);
-    world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
+    use rayon::prelude::*;
+    let ctx = Ctx {
+        bodies: &world.bodies,
+        centers: &world.sphere_centers,
+        radii: &world.sphere_radii,
+        types: &world.seed_types,
+        coeffs: &world.coeffs,
+        walls: &world.walls,
+        poses: &world.wall_pose,
+        rolling: world.options.rolling,
+        dt: world.dt,
+        time: world.time,
+        frac: world.options.max_overlap_fraction,
+    };
     world
-        .wall_torque
-        .iter_mut()
-        .for_each(|t| *t = Vec3::zeros());
-    let mut stats = StepStats::default();
-    let mut worst: Option<(usize, f64, f64)> = None;
-    seed_contacts(world, &mut stats, &mut worst);
-    wall_contacts(world, &mut stats, &mut worst);
+        .pairs
+        .par_iter_mut()
+        .with_min_len(8)
+        .for_each(|blk| blk.total = seed_block(&ctx, &mut blk.pairs));
+    world
+        .wall_pairs
+        .par_iter_mut()
+        .with_min_len(8)
+        .for_each(|blk| blk.total = wall_block(&ctx, &mut blk.pairs));
+    let stats = gather(world);
+    let seed_worst = world.pairs.iter().find_map(|b| b.total.worst);
+    let worst = seed_worst.or_else(|| world.wall_pairs.iter().find_map(|b| b.total.worst));
     if let Some((body, delta, r)) = worst {
         return Err(Error::Blowup {
             step: world.steps,
-            body,
+            body: body as usize,
             cause: format!(
                 "overlap {:.3e} m exceeds {} of the sphere radius {:.3e} m (time step too large or velocity too high)",
                 delta, world.options.max_overlap_fraction, r
@@ -122,19 +140,44 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     Ok(stats)
 }
 
-/// Seed-seed sphere pairs.
-fn seed_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(usize, f64, f64)>) {
-    let dt = world.dt;
-    let frac = world.options.max_overlap_fraction;
-    let rolling = world.options.rolling;
-    let b = &mut world.bodies;
-    let (centers, radii) = (&world.sphere_centers, &world.sphere_radii);
-    let (types, coeffs) = (&world.seed_types, &world.coeffs);
-    for p in world.pairs.iter_mut().flat_map(|blk| blk.pairs.iter_mut()) {
+/// Read-only state the contact loops need.
+struct Ctx<'a> {
+    bodies: &'a Bodies,
+    centers: &'a [Vec3],
+    radii: &'a [f64],
+    types: &'a [SeedType],
+    coeffs: &'a [PairCoefficients],
+    walls: &'a [Wall],
+    poses: &'a [WallPose],
+    rolling: RollingOptions,
+    dt: f64,
+    time: f64,
+    frac: f64,
+}
+
+/// Add one contact's output to a block total.
+fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
+    t.force += out.force;
+    t.torque_a += out.torque_a;
+    t.torque_b += out.torque_b;
+    t.rolling_a += out.rolling_a;
+    t.rolling_b += out.rolling_b;
+    t.budget_a += out.rolling_limit_a;
+    t.budget_b += out.rolling_limit_b;
+    t.contacts += 1;
+    t.max_overlap = t.max_overlap.max(delta);
+    t.max_normal_force = t.max_normal_force.max(out.normal_force);
+}
+
+/// The sphere pairs of one body pair (a < b), summed.
+fn seed_block(c: &Ctx, pairs: &mut [SpherePair]) -> BlockTotal {
+    let mut t = BlockTotal::default();
+    let b = c.bodies;
+    for p in pairs.iter_mut() {
         let (a, bb) = (p.a as usize, p.b as usize);
-        let (ra, rb) = (radii[p.sa as usize], radii[p.sb as usize]);
-        let xa = b.pos[a] + b.rot[a] * centers[p.sa as usize];
-        let xb = b.pos[bb] + b.rot[bb] * centers[p.sb as usize];
+        let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
+        let xa = b.pos[a] + b.rot[a] * c.centers[p.sa as usize];
+        let xb = b.pos[bb] + b.rot[bb] * c.centers[p.sb as usize];
         let d = xa - xb;
         let dist2 = d.norm_squared();
         let rsum = ra + rb;
@@ -146,8 +189,8 @@ fn seed_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
         let dist = dist2.sqrt();
         let n = d / dist;
         let delta = rsum - dist;
-        let c = xa - n * (ra - 0.5 * delta);
-        let (arm_a, arm_b) = (c - b.pos[a], c - b.pos[bb]);
+        let cp = xa - n * (ra - 0.5 * delta);
+        let (arm_a, arm_b) = (cp - b.pos[a], cp - b.pos[bb]);
         let v_rel = (b.vel[a] + b.omega[a].cross(&arm_a)) - (b.vel[bb] + b.omega[bb].cross(&arm_b));
         let input = ContactInput {
             n,
@@ -159,55 +202,38 @@ fn seed_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
             w_b: b.omega[bb],
             arm_a,
             arm_b,
-            inertia_a: types[b.seed_type[a] as usize].min_inertia,
-            inertia_b: types[b.seed_type[bb] as usize].min_inertia,
+            inertia_a: c.types[b.seed_type[a] as usize].min_inertia,
+            inertia_b: c.types[b.seed_type[bb] as usize].min_inertia,
             mass_a: b.mass[a],
             mass_b: b.mass[bb],
-            dt,
+            dt: c.dt,
         };
         let out = contact_force(
-            &coeffs[p.coeff as usize],
-            &rolling,
+            &c.coeffs[p.coeff as usize],
+            &c.rolling,
             &input,
             &mut p.shear,
             &mut p.roll,
         );
-        b.force[a] += out.force;
-        b.force[bb] -= out.force;
-        b.torque[a] += out.torque_a;
-        b.torque[bb] += out.torque_b;
-        b.rolling[a] += out.rolling_a;
-        b.rolling[bb] += out.rolling_b;
-        b.rolling_budget[a] += out.rolling_limit_a;
-        b.rolling_budget[bb] += out.rolling_limit_b;
-        stats.contacts += 1;
-        stats.max_overlap = stats.max_overlap.max(delta);
-        stats.max_normal_force = stats.max_normal_force.max(out.normal_force);
-        if delta > frac * ra.min(rb) && worst.is_none() {
-            *worst = Some((a, delta, ra.min(rb)));
+        add(&mut t, &out, delta);
+        if delta > c.frac * ra.min(rb) && t.worst.is_none() {
+            t.worst = Some((p.a, delta, ra.min(rb)));
         }
     }
+    t
 }
 
-/// Sphere-wall pairs (the wall is body b: infinite mass and radius, its own velocity).
-fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(usize, f64, f64)>) {
-    let dt = world.dt;
-    let t = world.time;
-    let frac = world.options.max_overlap_fraction;
-    let rolling = world.options.rolling;
-    let b = &mut world.bodies;
-    let (centers, radii) = (&world.sphere_centers, &world.sphere_radii);
-    let (types, coeffs) = (&world.seed_types, &world.coeffs);
-    for p in world
-        .wall_pairs
-        .iter_mut()
-        .flat_map(|blk| blk.pairs.iter_mut())
-    {
+/// The sphere-wall pairs of one (wall, body), summed; `torque_b` is the torque on the wall
+/// about its current pivot.
+fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
+    let mut t = BlockTotal::default();
+    let b = c.bodies;
+    for p in pairs.iter_mut() {
         let i = p.body as usize;
-        let r = radii[p.sphere as usize];
-        let x = b.pos[i] + b.rot[i] * centers[p.sphere as usize];
-        let wall = &world.walls[p.wall as usize];
-        let pose = &world.wall_pose[p.wall as usize];
+        let r = c.radii[p.sphere as usize];
+        let x = b.pos[i] + b.rot[i] * c.centers[p.sphere as usize];
+        let wall = &c.walls[p.wall as usize];
+        let pose = &c.poses[p.wall as usize];
         let hit = match wall.hit(pose, &x, r, 0.0) {
             Some(h) if h.gap < 0.0 => h,
             _ => {
@@ -218,9 +244,9 @@ fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
         };
         let delta = -hit.gap;
         let n = hit.normal;
-        let c = x - n * (r - 0.5 * delta);
-        let arm_a = c - b.pos[i];
-        let v_rel = b.vel[i] + b.omega[i].cross(&arm_a) - wall.velocity_at(pose, &c, t);
+        let cp = x - n * (r - 0.5 * delta);
+        let arm_a = cp - b.pos[i];
+        let v_rel = b.vel[i] + b.omega[i].cross(&arm_a) - wall.velocity_at(pose, &cp, c.time);
         let input = ContactInput {
             n,
             delta,
@@ -228,36 +254,85 @@ fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
             m_eff: b.mass[i],
             v_rel,
             w_a: b.omega[i],
-            w_b: wall.motion.angular_velocity(t),
+            w_b: wall.motion.angular_velocity(c.time),
             arm_a,
             arm_b: Vec3::zeros(),
-            inertia_a: types[b.seed_type[i] as usize].min_inertia,
+            inertia_a: c.types[b.seed_type[i] as usize].min_inertia,
             inertia_b: f64::INFINITY,
             mass_a: b.mass[i],
             mass_b: f64::INFINITY,
-            dt,
+            dt: c.dt,
         };
-        let out = contact_force(
-            &coeffs[p.coeff as usize],
-            &rolling,
+        let mut out = contact_force(
+            &c.coeffs[p.coeff as usize],
+            &c.rolling,
             &input,
             &mut p.shear,
             &mut p.roll,
         );
-        b.force[i] += out.force;
-        b.torque[i] += out.torque_a;
-        world.wall_force[p.wall as usize] -= out.force;
-        world.wall_torque[p.wall as usize] -=
-            (c - pose.pivot_now()).cross(&out.force) + out.torque_a - arm_a.cross(&out.force);
-        b.rolling[i] += out.rolling_a;
-        b.rolling_budget[i] += out.rolling_limit_a;
-        stats.wall_contacts += 1;
-        stats.max_overlap = stats.max_overlap.max(delta);
-        stats.max_normal_force = stats.max_normal_force.max(out.normal_force);
-        if delta > frac * r && worst.is_none() {
-            *worst = Some((i, delta, r));
+        // the wall's share: reaction force at the contact point, and the opposite of the
+        // torque the law applies about a's centre beyond the force's lever
+        out.torque_b =
+            -((cp - pose.pivot_now()).cross(&out.force) + out.torque_a - arm_a.cross(&out.force));
+        add(&mut t, &out, delta);
+        if delta > c.frac * r && t.worst.is_none() {
+            t.worst = Some((p.body, delta, r));
         }
     }
+    t
+}
+
+/// Sum the block totals into the bodies (each body in block order) and the walls.
+fn gather(world: &mut World) -> StepStats {
+    let b = &mut world.bodies;
+    let mut stats = StepStats::default();
+    for i in 0..b.pos.len() {
+        let (mut f, mut t, mut r, mut budget) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
+        for &e in world.incidence.of_body(i) {
+            let tot = &world.pairs[(e >> 1) as usize].total;
+            if e & 1 == 0 {
+                f += tot.force;
+                t += tot.torque_a;
+                r += tot.rolling_a;
+                budget += tot.budget_a;
+            } else {
+                f -= tot.force;
+                t += tot.torque_b;
+                r += tot.rolling_b;
+                budget += tot.budget_b;
+            }
+        }
+        for &e in world.wall_incidence.of_body(i) {
+            let tot = &world.wall_pairs[(e >> 1) as usize].total;
+            f += tot.force;
+            t += tot.torque_a;
+            r += tot.rolling_a;
+            budget += tot.budget_a;
+        }
+        b.force[i] = f;
+        b.torque[i] = t;
+        b.rolling[i] = r;
+        b.rolling_budget[i] = budget;
+    }
+    world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
+    world
+        .wall_torque
+        .iter_mut()
+        .for_each(|t| *t = Vec3::zeros());
+    for blk in &world.wall_pairs {
+        let w = blk.key.0 as usize;
+        world.wall_force[w] -= blk.total.force;
+        world.wall_torque[w] += blk.total.torque_b;
+        stats.wall_contacts += blk.total.contacts as usize;
+        stats.max_overlap = stats.max_overlap.max(blk.total.max_overlap);
+        stats.max_normal_force = stats.max_normal_force.max(blk.total.max_normal_force);
+    }
+    for blk in &world.pairs {
+        stats.contacts += blk.total.contacts as usize;
+        stats.max_overlap = stats.max_overlap.max(blk.total.max_overlap);
+        stats.max_normal_force = stats.max_normal_force.max(blk.total.max_normal_force);
+    }
+    stats
 }
 
 /// Stop with the step, the body and the cause when a body's state is not finite.

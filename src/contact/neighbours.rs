@@ -66,6 +66,81 @@ pub struct PairBlock<T> {
     pub key: (u32, u32),
     /// The pairs, sorted by their key.
     pub pairs: Vec<T>,
+    /// What the block's touching pairs add up to in the current step.
+    pub total: BlockTotal,
+}
+
+/// The sum of one block's contacts in one step (summed in pair order: deterministic).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BlockTotal {
+    /// Force on a (b, or the wall, gets the opposite).
+    pub force: Vec3,
+    /// Torque on a.
+    pub torque_a: Vec3,
+    /// Torque on b (for a wall block: the torque on the wall about its pivot).
+    pub torque_b: Vec3,
+    /// Constant-directional rolling torque on a.
+    pub rolling_a: Vec3,
+    /// Constant-directional rolling torque on b.
+    pub rolling_b: Vec3,
+    /// Rolling holding budget of a.
+    pub budget_a: f64,
+    /// Rolling holding budget of b.
+    pub budget_b: f64,
+    /// Touching pairs.
+    pub contacts: u32,
+    /// Largest overlap (m).
+    pub max_overlap: f64,
+    /// Largest normal force (N).
+    pub max_normal_force: f64,
+    /// First pair whose overlap exceeded the allowed fraction: (body, overlap, radius).
+    pub worst: Option<(u32, f64, f64)>,
+}
+
+/// For every body, the blocks it takes part in (ascending block index), CSR-encoded; entry
+/// `2 k + side` is block k with the body as a (side 0) or b (side 1).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Incidence {
+    /// Start of each body's entries; length bodies + 1.
+    pub starts: Vec<u32>,
+    /// The entries.
+    pub entries: Vec<u32>,
+}
+
+impl Incidence {
+    /// The incidence of `n` bodies in blocks keyed (a, b) (`both`) or (wall, body) (not `both`).
+    pub fn of<T>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
+        let mut starts = vec![0u32; n + 1];
+        let sides = |b: &PairBlock<T>| {
+            if both {
+                vec![(b.key.0, 0u32), (b.key.1, 1)]
+            } else {
+                vec![(b.key.1, 0)]
+            }
+        };
+        for b in blocks {
+            for (body, _) in sides(b) {
+                starts[body as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![0u32; starts[n] as usize];
+        for (k, b) in blocks.iter().enumerate() {
+            for (body, side) in sides(b) {
+                entries[fill[body as usize] as usize] = 2 * k as u32 + side;
+                fill[body as usize] += 1;
+            }
+        }
+        Incidence { starts, entries }
+    }
+
+    /// The entries of body `i`.
+    pub fn of_body(&self, i: usize) -> &[u32] {
+        &self.entries[self.starts[i] as usize..self.starts[i + 1] as usize]
+    }
 }
 
 /// Merge `kept` blocks with `fresh` ones (both sorted by key, keys distinct) into one sorted list.
@@ -177,6 +252,17 @@ impl ClumpGrid {
 
     /// Call `f` with every sphere whose cell meets the box [lo, hi] (body frame).
     pub fn for_each_in_box(&self, lo: &Vec3, hi: &Vec3, mut f: impl FnMut(u32)) {
+        self.for_each_cell_in_box(lo, hi, |_, _, items| items.iter().for_each(|&i| f(i)));
+    }
+
+    /// Call `f(cell centre, cell half diagonal, spheres of the cell)` for every non-empty cell
+    /// meeting the box [lo, hi] (body frame): lets callers cull whole cells.
+    pub fn for_each_cell_in_box(
+        &self,
+        lo: &Vec3,
+        hi: &Vec3,
+        mut f: impl FnMut(&Vec3, f64, &[u32]),
+    ) {
         let mut l = [0usize; 3];
         let mut h = [0usize; 3];
         for k in 0..3 {
@@ -188,13 +274,22 @@ impl ClumpGrid {
             l[k] = a.max(0.0) as usize;
             h[k] = (b as usize).min(self.dims[k] - 1);
         }
+        let half = 0.5 * self.cell;
+        let diag = half * 3f64.sqrt();
         for z in l[2]..=h[2] {
             for y in l[1]..=h[1] {
                 let row = (z * self.dims[1] + y) * self.dims[0];
-                let s = self.starts[row + l[0]] as usize;
-                let e = self.starts[row + h[0] + 1] as usize;
-                for &i in &self.items[s..e] {
-                    f(i);
+                for x in l[0]..=h[0] {
+                    let (s, e) = (
+                        self.starts[row + x] as usize,
+                        self.starts[row + x + 1] as usize,
+                    );
+                    if s < e {
+                        let c = self.origin
+                            + Vec3::new(x as f64, y as f64, z as f64) * self.cell
+                            + Vec3::repeat(half);
+                        f(&c, diag, &self.items[s..e]);
+                    }
                 }
             }
         }

@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
 use crate::contact::neighbours::{
-    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, PairBlock, SpherePair,
-    WallPair,
+    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, Incidence, PairBlock,
+    SpherePair, WallPair,
 };
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
@@ -186,6 +186,10 @@ pub struct World {
     pub pairs: Vec<PairBlock<SpherePair>>,
     /// Sphere-wall pairs, one block per (wall, body) (sorted by key).
     pub wall_pairs: Vec<PairBlock<WallPair>>,
+    /// Which seed-seed blocks each body takes part in.
+    pub incidence: Incidence,
+    /// Which wall blocks each body takes part in.
+    pub wall_incidence: Incidence,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
@@ -232,7 +236,9 @@ impl World {
         let mut params = IntegrationParameters::default();
         // Broad-phase change-detection margin is 0.04 * length_unit: keep it a fraction of the skin.
         params.length_unit = skin;
-        params.normalized_prediction_distance = 1.0; // AABBs loosened by skin/2 each: pairs within one skin
+        // AABBs loosened by 3/4 skin each: pairs within 1.5 skin, so that the AABBs of bodies
+        // that moved less than skin/4 since their last sync still report every pair within a skin.
+        params.normalized_prediction_distance = 1.5;
         Ok(World {
             gravity: Vec3::new(0.0, 0.0, -9.81),
             dt,
@@ -263,6 +269,8 @@ impl World {
             },
             pairs: vec![],
             wall_pairs: vec![],
+            incidence: Incidence::default(),
+            wall_incidence: Incidence::default(),
             time: 0.0,
             steps: 0,
             rebuilds: 0,
@@ -658,7 +666,7 @@ impl World {
     /// body pairs -> sphere pairs within the skin), keep the rest, carry the contact history.
     fn rebuild(&mut self, dirty: &[bool], moved: &[bool]) {
         use rayon::prelude::*;
-        self.sync_rapier();
+        self.sync_rapier(dirty);
         let alive = &self.bodies.alive;
         let owner = |c: u32| self.rapier.owners[c as usize];
         let mut seed_jobs = Vec::new();
@@ -740,6 +748,8 @@ impl World {
             .collect();
         self.pairs = merge_blocks(kept, fresh);
         self.wall_pairs = merge_blocks(kept_walls, fresh_walls);
+        self.incidence = Incidence::of(&self.pairs, dirty.len(), true);
+        self.wall_incidence = Incidence::of(&self.wall_pairs, dirty.len(), false);
         let b = &mut self.bodies;
         for i in 0..dirty.len() {
             if dirty[i] {
@@ -818,12 +828,13 @@ impl World {
             .collect()
     }
 
-    /// Move Rapier's bodies and colliders to the current poses and update the broad phase.
-    fn sync_rapier(&mut self) {
+    /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current
+    /// poses and update the broad phase.
+    fn sync_rapier(&mut self, dirty: &[bool]) {
         let r = &mut self.rapier;
         let mut moved: Vec<ColliderHandle> = Vec::with_capacity(self.bodies.pos.len() + 4);
         for i in 0..self.bodies.pos.len() {
-            if !self.bodies.alive[i] {
+            if !self.bodies.alive[i] || !dirty[i] {
                 continue;
             }
             let p = pose(&self.bodies.pos[i], &self.bodies.q[i]);
@@ -914,5 +925,9 @@ fn block_with_history<T: Copy, K: Ord>(
     if let Ok(k) = old.binary_search_by_key(&key, |b| b.key) {
         carry_history(&old[k].pairs, &mut pairs, pair_key, copy);
     }
-    Some(PairBlock { key, pairs })
+    Some(PairBlock {
+        key,
+        pairs,
+        total: Default::default(),
+    })
 }

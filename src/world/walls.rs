@@ -273,6 +273,9 @@ impl WallShape {
 impl Wall {
     /// Nearest point of the wall at `pose` to a world sphere, when the gap is below `reach`.
     pub fn hit(&self, pose: &WallPose, x: &Vec3, r: f64, reach: f64) -> Option<WallHit> {
+        if self.motion.is_fixed() {
+            return self.shape.hit_initial(x, r, reach);
+        }
         let x0 = pose.to_initial(x);
         self.shape.hit_initial(&x0, r, reach).map(|h| WallHit {
             normal: pose.rotate(&h.normal),
