@@ -5,6 +5,7 @@
 //! `shape` -> `clump` -> `material`, `contact`, `integrate`, `world`, `sim` -> `experiments`
 //! -> `measure` -> `study`.
 
+pub mod api;
 pub mod clump;
 pub mod error;
 pub mod measure;

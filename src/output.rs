@@ -58,52 +58,61 @@ pub fn wall_triangles(world: &World, far: f64) -> Vec<[Vec3; 3]> {
     let mut tris = Vec::new();
     for (w, wall) in world.walls.iter().enumerate() {
         let pose = &world.wall_pose[w];
-        let mut local: Vec<[Vec3; 3]> = Vec::new();
-        match &wall.shape {
-            WallShape::Plane {
-                point,
-                normal,
-                half_extents,
-            } => {
-                let (u, v) = crate::world::walls::plane_basis(normal);
-                let h = half_extents.unwrap_or([far, far]);
-                let c = |a: f64, b: f64| point + u * (a * h[0]) + v * (b * h[1]);
-                local.push([c(-1.0, -1.0), c(1.0, -1.0), c(1.0, 1.0)]);
-                local.push([c(-1.0, -1.0), c(1.0, 1.0), c(-1.0, 1.0)]);
-            }
-            WallShape::CylinderInner {
-                base,
-                axis,
-                radius,
-                height,
-            } => {
-                let (u, v) = crate::world::walls::plane_basis(axis);
-                let n = 48;
-                let ring = |k: usize, z: f64| {
-                    let t = k as f64 * std::f64::consts::TAU / n as f64;
-                    base + (u * t.cos() + v * t.sin()) * *radius + axis * z
-                };
-                for k in 0..n {
-                    let (a0, a1, b0, b1) = (
-                        ring(k, 0.0),
-                        ring(k + 1, 0.0),
-                        ring(k, *height),
-                        ring(k + 1, *height),
-                    );
-                    local.push([a0, a1, b1]);
-                    local.push([a0, b1, b0]);
-                }
-            }
-            WallShape::Mesh(m) => {
-                for t in m.triangles() {
-                    let p = |q: rapier3d_f64::parry::math::Vector| Vec3::new(q.x, q.y, q.z);
-                    local.push([p(t.a), p(t.b), p(t.c)]);
-                }
-            }
-        }
-        tris.extend(local.into_iter().map(|t| t.map(|x| pose.to_world(&x))));
+        tris.extend(
+            shape_triangles(&wall.shape, far)
+                .into_iter()
+                .map(|t| t.map(|x| pose.to_world(&x))),
+        );
     }
     tris
+}
+
+/// Triangles of a wall shape in its time-0 frame (an infinite plane as a square of half size `far`).
+pub fn shape_triangles(shape: &WallShape, far: f64) -> Vec<[Vec3; 3]> {
+    let mut local: Vec<[Vec3; 3]> = Vec::new();
+    match shape {
+        WallShape::Plane {
+            point,
+            normal,
+            half_extents,
+        } => {
+            let (u, v) = crate::world::walls::plane_basis(normal);
+            let h = half_extents.unwrap_or([far, far]);
+            let c = |a: f64, b: f64| point + u * (a * h[0]) + v * (b * h[1]);
+            local.push([c(-1.0, -1.0), c(1.0, -1.0), c(1.0, 1.0)]);
+            local.push([c(-1.0, -1.0), c(1.0, 1.0), c(-1.0, 1.0)]);
+        }
+        WallShape::CylinderInner {
+            base,
+            axis,
+            radius,
+            height,
+        } => {
+            let (u, v) = crate::world::walls::plane_basis(axis);
+            let n = 48;
+            let ring = |k: usize, z: f64| {
+                let t = k as f64 * std::f64::consts::TAU / n as f64;
+                base + (u * t.cos() + v * t.sin()) * *radius + axis * z
+            };
+            for k in 0..n {
+                let (a0, a1, b0, b1) = (
+                    ring(k, 0.0),
+                    ring(k + 1, 0.0),
+                    ring(k, *height),
+                    ring(k + 1, *height),
+                );
+                local.push([a0, a1, b1]);
+                local.push([a0, b1, b0]);
+            }
+        }
+        WallShape::Mesh(m) => {
+            for t in m.triangles() {
+                let p = |q: rapier3d_f64::parry::math::Vector| Vec3::new(q.x, q.y, q.z);
+                local.push([p(t.a), p(t.b), p(t.c)]);
+            }
+        }
+    }
+    local
 }
 
 /// VTK polydata of the walls' triangles.

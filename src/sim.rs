@@ -103,7 +103,10 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     b.rolling.iter_mut().for_each(|t| *t = Vec3::zeros());
     b.rolling_budget.iter_mut().for_each(|t| *t = 0.0);
     world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
-    world.wall_torque.iter_mut().for_each(|t| *t = Vec3::zeros());
+    world
+        .wall_torque
+        .iter_mut()
+        .for_each(|t| *t = Vec3::zeros());
     let mut stats = StepStats::default();
     let mut worst: Option<(usize, f64, f64)> = None;
     seed_contacts(world, &mut stats, &mut worst);
@@ -242,7 +245,8 @@ fn wall_contacts(world: &mut World, stats: &mut StepStats, worst: &mut Option<(u
         b.force[i] += out.force;
         b.torque[i] += out.torque_a;
         world.wall_force[p.wall as usize] -= out.force;
-        world.wall_torque[p.wall as usize] -= (c - pose.pivot_now()).cross(&out.force) + out.torque_a - arm_a.cross(&out.force);
+        world.wall_torque[p.wall as usize] -=
+            (c - pose.pivot_now()).cross(&out.force) + out.torque_a - arm_a.cross(&out.force);
         b.rolling[i] += out.rolling_a;
         b.rolling_budget[i] += out.rolling_limit_a;
         stats.wall_contacts += 1;

@@ -47,6 +47,38 @@ impl ClumpModel {
         }
     }
 
+    /// A coarse peanut: `n` >= 2 spheres on the long axis of the paper's 17.16 x 8.09 x 7.41 mm
+    /// kernel, with the mass and inertia of the solid ellipsoid at 1390 kg/m^3 (cheap, for
+    /// mechanism studies and end-to-end tests).
+    pub fn chain_peanut(n: usize) -> Self {
+        let n = n.max(2);
+        let (a, b, c) = (8.58e-3, 4.045e-3, 3.705e-3);
+        let r0 = 0.5 * (b + c);
+        let span = a - 0.8 * r0;
+        let spheres = (0..n)
+            .map(|k| {
+                let x = -span + 2.0 * span * k as f64 / (n - 1) as f64;
+                let r = r0 * (1.0 - (x / a).powi(2)).sqrt().max(0.45);
+                ClumpSphere {
+                    center: [x, 0.0, 0.0],
+                    radius: r,
+                    surface: true,
+                }
+            })
+            .collect();
+        let m = 1390.0 * 4.0 / 3.0 * std::f64::consts::PI * a * b * c;
+        ClumpModel {
+            name: format!("chain-{n}"),
+            spheres,
+            mass: m,
+            principal_inertia: [
+                m / 5.0 * (b * b + c * c),
+                m / 5.0 * (a * a + c * c),
+                m / 5.0 * (a * a + b * b),
+            ],
+        }
+    }
+
     /// The spheres that take part in contact detection.
     pub fn surface_spheres(&self) -> impl Iterator<Item = &ClumpSphere> {
         self.spheres.iter().filter(|s| s.surface)

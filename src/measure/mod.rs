@@ -12,6 +12,7 @@ pub mod config;
 pub mod fit;
 pub mod font;
 pub mod picture;
+pub mod sensor;
 pub mod silhouette;
 pub mod surface;
 pub mod synthetic;

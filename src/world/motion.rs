@@ -102,6 +102,35 @@ impl Motion {
         }
     }
 
+    /// No motion yet, with rotations (added by [`Motion::with_spin_rpm`]) about `axis` through `axis_point`.
+    pub fn about_axis(axis: [f64; 3], axis_point: [f64; 3]) -> Self {
+        Motion {
+            axis,
+            axis_point,
+            ..Motion::default()
+        }
+    }
+
+    /// Add a rotation at `rpm` about the motion's axis over [start, end); overlapping rates add.
+    pub fn with_spin_rpm(mut self, rpm: f64, start: f64, end: f64) -> Self {
+        self.spins.push(Spin {
+            start,
+            end,
+            rate: rpm * std::f64::consts::TAU / 60.0,
+        });
+        self
+    }
+
+    /// Add a translation at velocity `v` over [start, end); overlapping velocities add.
+    pub fn with_translation(mut self, v: [f64; 3], start: f64, end: f64) -> Self {
+        self.translations.push(Translation {
+            start,
+            end,
+            velocity: v,
+        });
+        self
+    }
+
     /// Whether the wall never moves.
     pub fn is_fixed(&self) -> bool {
         self.translations.iter().all(|s| s.velocity == [0.0; 3])
