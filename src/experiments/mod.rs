@@ -3,3 +3,4 @@
 
 pub mod impact;
 pub mod repose;
+pub mod seeder;

@@ -88,3 +88,23 @@ pub fn read_trimesh(path: &str, scale: f64, offset: Vec3) -> Result<TriMesh> {
         .collect();
     trimesh_from_triangles(&tris)
 }
+
+/// Binary STL bytes of triangles (facet normals from the vertex order, coordinates as f32).
+pub fn stl_bytes(name: &str, tris: &[[Vec3; 3]]) -> Vec<u8> {
+    let mut out = vec![0u8; 80];
+    for (k, b) in name.bytes().take(80).enumerate() {
+        out[k] = b;
+    }
+    out.extend((tris.len() as u32).to_le_bytes());
+    for t in tris {
+        let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+        let n = if n.norm() > 0.0 { n.normalize() } else { n };
+        for v in std::iter::once(&n).chain(t.iter()) {
+            for x in v.iter() {
+                out.extend((*x as f32).to_le_bytes());
+            }
+        }
+        out.extend([0u8; 2]);
+    }
+    out
+}
