@@ -475,9 +475,14 @@ impl Simulation {
                     }
                     let (pa, pb) = (walls[a].motion.pose(t), walls[b].motion.pose(t));
                     if intersects(&walls[a].shape, &pa, &walls[b].shape, &pb, far)? {
+                        let (m, o) = if walls[a].motion.is_fixed() {
+                            (b, a)
+                        } else {
+                            (a, b)
+                        };
                         return Err(Error::invalid(format!(
                             "part `{}` moves through `{}` at t = {t:.4} s",
-                            walls[a].name, walls[b].name
+                            walls[m].name, walls[o].name
                         )));
                     }
                 }
