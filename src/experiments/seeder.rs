@@ -520,6 +520,22 @@ pub fn build(cfg: &SeederConfig, mesh_dir: &Path) -> Result<(Simulation, SeederP
         ];
         sim.add_part_triangles(name, &quad, &MeshOptions::default(), steel, Motion::fixed())?;
     }
+    // a front cover closes the slot beyond the funnel mouth: seeds thrown off the top of the
+    // wheel fall into the funnel
+    let x_cover = cfg.tube.axis_x + 0.5 * cfg.tube.funnel_diameter - 0.002;
+    let c = |y: f64, z: f64| Vec3::new(x_cover, y, z);
+    let hs = 0.5 * h.slot_width;
+    let cover = [
+        [c(-hs, z_lo), c(hs, z_lo), c(hs, z_hi)],
+        [c(-hs, z_lo), c(hs, z_hi), c(-hs, z_hi)],
+    ];
+    sim.add_part_triangles(
+        "front_cover",
+        &cover,
+        &MeshOptions::default(),
+        steel,
+        Motion::fixed(),
+    )?;
     sim.add_part_stl(
         "tube",
         mesh_dir.join("tube.stl"),
@@ -646,7 +662,8 @@ pub struct SeederResult {
 }
 
 /// Run the seeder for `cfg.duration`; meshes go to `mesh_dir`, VTK frames (when
-/// `cfg.vtk_interval` > 0) and `result.json` to `out_dir` when given. `progress` gets the
+/// `cfg.vtk_interval` > 0), `side_view.png` (the last instant) and `result.json` to `out_dir`
+/// when given. `progress` gets the
 /// simulated time and the outlet count about every 0.05 s.
 pub fn run_seeder(
     cfg: &SeederConfig,
@@ -676,6 +693,9 @@ pub fn run_seeder(
         }
         Ok(())
     })?;
+    if let Some(d) = out_dir {
+        write_side_view(cfg, &sim, &d.join("side_view.png"), 480)?;
+    }
     finish(cfg, &sim, parts, steps, start, out_dir)
 }
 
