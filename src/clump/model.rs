@@ -47,6 +47,13 @@ impl ClumpModel {
         }
     }
 
+    /// A coarse peanut: `n` >= 2 spheres on the long axis of the paper's 17.16 x 8.09 x 7.41 mm
+    /// kernel, with the mass and inertia of the solid ellipsoid at 1390 kg/m^3 (cheap, for
+    /// mechanism studies and end-to-end tests).
+    pub fn chain_peanut(n: usize) -> Self {
+        Self::chain(17.16e-3, 8.09e-3, 7.41e-3, n, 1390.0)
+    }
+
     /// The spheres that take part in contact detection.
     pub fn surface_spheres(&self) -> impl Iterator<Item = &ClumpSphere> {
         self.spheres.iter().filter(|s| s.surface)

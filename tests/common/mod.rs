@@ -5,9 +5,9 @@ use clumpdem::clump::ClumpModel;
 use clumpdem::experiments::repose::ReposeConfig;
 use clumpdem::world::factory::Region;
 
-/// A coarse peanut: `n` spheres on the long axis of the paper's 17.16 x 8.09 x 7.41 mm kernel.
+/// A coarse peanut: `n` spheres on the long axis of the paper's kernel.
 pub fn chain_peanut(n: usize) -> ClumpModel {
-    ClumpModel::chain(17.16e-3, 8.09e-3, 7.41e-3, n, 1390.0)
+    ClumpModel::chain_peanut(n)
 }
 
 /// A small repose test: `seeds` seeds into a 50 mm cylinder, lifted at 0.2 m/s, no VTK.
