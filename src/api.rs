@@ -22,6 +22,7 @@
 //! sim.add_material(Material::steel())?;
 //! let pair = |b: &str, e, mu, mu_r| Interaction {
 //!     a: "peanut".into(), b: b.into(), restitution: e, static_friction: mu, rolling_friction: mu_r,
+//!     cohesion: 0.0,
 //! };
 //! sim.set_interaction(pair("peanut", 0.6, 0.43, 0.50))?;
 //! sim.set_interaction(pair("steel", 0.485, 0.53, 0.12))?;

@@ -85,6 +85,10 @@ pub struct Interaction {
     pub static_friction: f64,
     /// Rolling friction coefficient, >= 0.
     pub rolling_friction: f64,
+    /// Cohesion energy density k (J/m^3) of EDEM's linear cohesion: an attraction k A with the
+    /// contact area A = pi delta R* (moisture bridges, simplified JKR). 0 in the base model.
+    #[serde(default)]
+    pub cohesion: f64,
 }
 
 impl Interaction {
@@ -99,7 +103,8 @@ impl Interaction {
             true,
         )?;
         check_non_negative(&format!("{path}.static_friction"), self.static_friction)?;
-        check_non_negative(&format!("{path}.rolling_friction"), self.rolling_friction)
+        check_non_negative(&format!("{path}.rolling_friction"), self.rolling_friction)?;
+        check_non_negative(&format!("{path}.cohesion"), self.cohesion)
     }
 }
 
@@ -128,6 +133,8 @@ pub struct PairCoefficients {
     pub static_friction: f64,
     /// Rolling friction coefficient.
     pub rolling_friction: f64,
+    /// Cohesion energy density (J/m^3).
+    pub cohesion: f64,
     /// Whether the total normal force is clamped at zero.
     pub clamp_attractive: bool,
 }
@@ -157,6 +164,7 @@ impl PairCoefficients {
             damping,
             static_friction: it.static_friction,
             rolling_friction: it.rolling_friction,
+            cohesion: it.cohesion,
             clamp_attractive: clamp,
         }
     }

@@ -18,6 +18,7 @@ fn interaction(a: &str, b: &str, e: f64, mu: f64, mu_r: f64) -> Interaction {
         restitution: e,
         static_friction: mu,
         rolling_friction: mu_r,
+        cohesion: 0.0,
     }
 }
 

@@ -27,6 +27,7 @@ fn sim() -> Simulation {
             restitution: 0.5,
             static_friction: 0.5,
             rolling_friction: 0.1,
+            cohesion: 0.0,
         })
         .unwrap();
     }

@@ -431,7 +431,10 @@ pub fn contact_force(
         c.dt,
         shear,
     );
-    let force = c.n * f_n + f_t;
+    // linear cohesion (EDEM): an attraction k pi delta R* after the repulsive clamp; friction
+    // and rolling resistance keep using the repulsive part
+    let f_cohesion = p.cohesion * std::f64::consts::PI * c.delta * c.r_eff;
+    let force = c.n * (f_n - f_cohesion) + f_t;
     let mut torque_a = c.arm_a.cross(&force);
     let mut torque_b = -c.arm_b.cross(&force);
     let wall = c.inertia_b.is_infinite();

@@ -160,6 +160,7 @@ pub fn run_impact(cfg: &ImpactConfig) -> Result<ImpactResult> {
         restitution: cfg.restitution,
         static_friction: cfg.friction,
         rolling_friction: 0.0,
+        cohesion: 0.0,
     };
     let youngs_eff = crate::material::PairCoefficients::new(
         &seed_mat,

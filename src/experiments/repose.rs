@@ -118,6 +118,7 @@ impl Default for ReposeConfig {
                 restitution: 0.6,
                 static_friction: 0.43,
                 rolling_friction: 0.50,
+                cohesion: 0.0,
             },
             seed_steel: Interaction {
                 a: "peanut".into(),
@@ -125,6 +126,7 @@ impl Default for ReposeConfig {
                 restitution: 0.485,
                 static_friction: 0.53,
                 rolling_friction: 0.12,
+                cohesion: 0.0,
             },
             cylinder: CylinderConfig {
                 inner_diameter: 0.080,

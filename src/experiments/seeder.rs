@@ -173,6 +173,7 @@ impl Default for SeederConfig {
                 restitution: 0.6,
                 static_friction: 0.43,
                 rolling_friction: 0.50,
+                cohesion: 0.0,
             },
             seed_steel: Interaction {
                 a: "peanut".into(),
@@ -180,6 +181,7 @@ impl Default for SeederConfig {
                 restitution: 0.485,
                 static_friction: 0.53,
                 rolling_friction: 0.12,
+                cohesion: 0.0,
             },
             time_step: TimeStepConfig::default(),
             skin_fraction: 0.5,

@@ -331,6 +331,7 @@ impl World {
             restitution: 1.0,
             static_friction: 0.0,
             rolling_friction: 0.0,
+            cohesion: 0.0,
         };
         self.coeffs = (0..n * n)
             .map(|k| {
