@@ -782,7 +782,7 @@ impl Simulation {
 
     /// Write a VTK frame (seed spheres and parts at their current poses) for ParaView.
     pub fn write_vtk(&self, writer: &mut VtkWriter) -> Result<()> {
-        writer.write(&self.world)
+        writer.write(&self.world, true)
     }
 }
 

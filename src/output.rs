@@ -16,41 +16,103 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
-/// VTK polydata of every surface sphere: points, radius, body id, velocity (glyph them in ParaView).
-pub fn vtk_spheres(world: &World) -> String {
-    let mut pts = Vec::new();
-    for i in world.alive_seeds() {
-        for (x, r) in world.seed_spheres(i) {
-            let v = world.bodies.vel[i] + world.bodies.omega[i].cross(&(x - world.bodies.pos[i]));
-            pts.push((x, r, i, v));
+/// Legacy-VTK binary writer (big-endian, as the format requires).
+struct VtkBinary {
+    bytes: Vec<u8>,
+}
+
+impl VtkBinary {
+    fn new(title: &str, points: &[Vec3]) -> Self {
+        let mut v = VtkBinary { bytes: Vec::new() };
+        v.text(&format!(
+            "# vtk DataFile Version 3.0\n{title}\nBINARY\nDATASET POLYDATA\nPOINTS {} float\n",
+            points.len()
+        ));
+        v.vectors(points);
+        let n = points.len();
+        v.text(&format!("\nVERTICES {n} {}\n", 2 * n));
+        for k in 0..n as i32 {
+            v.bytes.extend_from_slice(&1i32.to_be_bytes());
+            v.bytes.extend_from_slice(&k.to_be_bytes());
+        }
+        v.text(&format!("\nPOINT_DATA {n}\n"));
+        v
+    }
+    fn text(&mut self, t: &str) {
+        self.bytes.extend_from_slice(t.as_bytes());
+    }
+    fn vectors(&mut self, v: &[Vec3]) {
+        for p in v {
+            for x in p.iter() {
+                self.bytes.extend_from_slice(&(*x as f32).to_be_bytes());
+            }
         }
     }
-    let mut s = String::new();
-    let _ = writeln!(s, "# vtk DataFile Version 3.0\nclumpdem spheres t={}\nASCII\nDATASET POLYDATA\nPOINTS {} double", world.time, pts.len());
-    for p in &pts {
-        let _ = writeln!(s, "{:e} {:e} {:e}", p.0.x, p.0.y, p.0.z);
+    fn scalars(&mut self, name: &str, v: &[f64]) {
+        self.text(&format!("SCALARS {name} float 1\nLOOKUP_TABLE default\n"));
+        for x in v {
+            self.bytes.extend_from_slice(&(*x as f32).to_be_bytes());
+        }
+        self.text("\n");
     }
-    let _ = writeln!(s, "VERTICES {} {}", pts.len(), 2 * pts.len());
-    for k in 0..pts.len() {
-        let _ = writeln!(s, "1 {k}");
+    fn ints(&mut self, name: &str, v: &[usize]) {
+        self.text(&format!("SCALARS {name} int 1\nLOOKUP_TABLE default\n"));
+        for x in v {
+            self.bytes.extend_from_slice(&(*x as i32).to_be_bytes());
+        }
+        self.text("\n");
     }
-    let _ = writeln!(
-        s,
-        "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default",
-        pts.len()
+    fn vector_data(&mut self, name: &str, v: &[Vec3]) {
+        self.text(&format!("VECTORS {name} float\n"));
+        self.vectors(v);
+        self.text("\n");
+    }
+}
+
+/// Binary VTK polydata of every surface sphere: points, radius, body id, velocity (glyph them
+/// with a sphere source scaled by `radius` in ParaView).
+pub fn vtk_spheres(world: &World) -> Vec<u8> {
+    let (mut pts, mut rad, mut ids, mut vel) = (vec![], vec![], vec![], vec![]);
+    for i in world.alive_seeds() {
+        for (x, r) in world.seed_spheres(i) {
+            pts.push(x);
+            rad.push(r);
+            ids.push(i);
+            vel.push(world.bodies.vel[i] + world.bodies.omega[i].cross(&(x - world.bodies.pos[i])));
+        }
+    }
+    let mut v = VtkBinary::new(&format!("clumpdem spheres t={}", world.time), &pts);
+    v.scalars("radius", &rad);
+    v.ints("body_id", &ids);
+    v.vector_data("velocity", &vel);
+    v.bytes
+}
+
+/// Binary VTK polydata of the seeds' centres of mass: id, velocity, angular velocity and the
+/// three body axes (small: one point per seed).
+pub fn vtk_bodies(world: &World) -> Vec<u8> {
+    let ids: Vec<usize> = world.alive_seeds().collect();
+    let b = &world.bodies;
+    let pts: Vec<Vec3> = ids.iter().map(|&i| b.pos[i]).collect();
+    let mut v = VtkBinary::new(&format!("clumpdem bodies t={}", world.time), &pts);
+    v.ints("body_id", &ids);
+    v.vector_data(
+        "velocity",
+        &ids.iter().map(|&i| b.vel[i]).collect::<Vec<_>>(),
     );
-    for p in &pts {
-        let _ = writeln!(s, "{:e}", p.1);
+    v.vector_data(
+        "angular_velocity",
+        &ids.iter().map(|&i| b.omega[i]).collect::<Vec<_>>(),
+    );
+    for (k, name) in ["axis_x", "axis_y", "axis_z"].iter().enumerate() {
+        v.vector_data(
+            name,
+            &ids.iter()
+                .map(|&i| b.rot[i].column(k).into_owned())
+                .collect::<Vec<_>>(),
+        );
     }
-    let _ = writeln!(s, "SCALARS body_id int 1\nLOOKUP_TABLE default");
-    for p in &pts {
-        let _ = writeln!(s, "{}", p.2);
-    }
-    let _ = writeln!(s, "VECTORS velocity double");
-    for p in &pts {
-        let _ = writeln!(s, "{:e} {:e} {:e}", p.3.x, p.3.y, p.3.z);
-    }
-    s
+    v.bytes
 }
 
 /// Triangles of every wall at its current pose (planes as a square of half size `far` when infinite).
@@ -132,7 +194,8 @@ pub fn vtk_walls(world: &World, far: f64) -> String {
     s
 }
 
-/// Writes numbered VTK frames (`spheres_NNNNN.vtk`, `walls_NNNNN.vtk`) into a folder.
+/// Writes numbered VTK frames into a folder: `bodies_NNNNN.vtk` (centres of mass) and
+/// `walls_NNNNN.vtk` every frame, and full `spheres_NNNNN.vtk` when asked (they are large).
 pub struct VtkWriter {
     dir: PathBuf,
     frame: usize,
@@ -148,17 +211,23 @@ impl VtkWriter {
         })
     }
 
-    /// Write the next frame.
-    pub fn write(&mut self, world: &World) -> Result<()> {
+    /// Write the next frame, with every sphere when `spheres`.
+    pub fn write(&mut self, world: &World, spheres: bool) -> Result<()> {
         let f = self.frame;
         write_atomic(
-            &self.dir.join(format!("spheres_{f:05}.vtk")),
-            vtk_spheres(world).as_bytes(),
+            &self.dir.join(format!("bodies_{f:05}.vtk")),
+            &vtk_bodies(world),
         )?;
         write_atomic(
             &self.dir.join(format!("walls_{f:05}.vtk")),
             vtk_walls(world, 0.2).as_bytes(),
         )?;
+        if spheres {
+            write_atomic(
+                &self.dir.join(format!("spheres_{f:05}.vtk")),
+                &vtk_spheres(world),
+            )?;
+        }
         self.frame += 1;
         Ok(())
     }

@@ -24,7 +24,8 @@ fn small_pile_completes_and_writes_outputs() {
     for f in [
         "series.csv",
         "result.json",
-        "vtk/spheres_00000.vtk",
+        "vtk/bodies_00000.vtk",
+        "vtk/spheres_00001.vtk",
         "vtk/walls_00000.vtk",
     ] {
         assert!(dir.join(f).exists(), "missing {f}");

@@ -97,7 +97,8 @@ pub struct ReposeConfig {
     pub contact: ContactOptions,
     /// Rest criteria.
     pub settle: SettleConfig,
-    /// Interval of VTK frames (s); 0 for none.
+    /// Interval of VTK frames of the seeds' centres (s); 0 for none. Frames of every sphere are
+    /// written when the cylinder starts to rise and at the end.
     pub vtk_interval: f64,
     /// Angle measurement.
     pub measure: MeasureConfig,
@@ -393,8 +394,8 @@ pub fn run_repose(
     let mut settled = false;
     loop {
         let last = sim::step(&mut w, &mut factories)?;
-        if vtk.is_some() && w.steps % vtk_every == 0 {
-            vtk.as_mut().unwrap().write(&w)?;
+        if let Some(v) = vtk.as_mut().filter(|_| w.steps % vtk_every == 0) {
+            v.write(&w, false)?;
         }
         if w.steps % check_every != 0 {
             continue;
@@ -436,6 +437,9 @@ pub fn run_repose(
                         w.time + lift_time,
                     );
                     phase = Phase::Lift;
+                    if let Some(v) = vtk.as_mut() {
+                        v.write(&w, true)?; // the filled cylinder, every sphere
+                    }
                 }
             }
             Phase::Lift => {
@@ -455,7 +459,7 @@ pub fn run_repose(
         }
     }
     if let Some(v) = vtk.as_mut() {
-        v.write(&w)?;
+        v.write(&w, true)?; // the pile, every sphere
     }
     let mut mcfg = cfg.measure.clone();
     mcfg.plate_z_m = 0.0;
