@@ -20,6 +20,8 @@ enum Command {
     Impact(cli::impact::Args),
     /// The hollow-cylinder angle-of-repose test.
     Repose(cli::repose::Args),
+    /// The paper's sphere-count study (Table 9) on this engine.
+    SphereStudy(cli::sphere_study::Args),
     /// Designs of experiments: fit Plackett-Burman, Box-Behnken or central composite data.
     #[command(subcommand)]
     Doe(cli::doe::Command),
@@ -34,6 +36,7 @@ fn main() {
         Command::Doe(c) => cli::doe::run(c),
         Command::Impact(a) => cli::impact::run(a),
         Command::Repose(a) => cli::repose::run(a),
+        Command::SphereStudy(a) => cli::sphere_study::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
     };
     if let Err(e) = result {

@@ -5,3 +5,4 @@ pub mod clump;
 pub mod doe;
 pub mod impact;
 pub mod repose;
+pub mod sphere_study;

@@ -4,3 +4,4 @@ pub mod campaign;
 pub mod chain;
 pub mod doe;
 pub mod report;
+pub mod sphere_study;
