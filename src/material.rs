@@ -15,7 +15,8 @@ pub struct Material {
     pub density: f64,
     /// Shear modulus G (Pa).
     pub shear_modulus: f64,
-    /// Poisson's ratio, in (-1, 0.5).
+    /// Poisson's ratio, in (-1, 0.5]: 0.5 (incompressible) is admitted because the paper's
+    /// Table 2 screens it as factor A's high level; nothing in the Hertz-Mindlin law is singular there.
     pub poisson_ratio: f64,
 }
 
@@ -65,7 +66,7 @@ impl Material {
             -1.0,
             0.5,
             false,
-            false,
+            true,
         )
     }
 }
@@ -202,10 +203,10 @@ mod tests {
     #[test]
     fn bad_poisson_names_field() {
         let mut m = Material::peanut();
-        m.poisson_ratio = 0.5;
+        m.poisson_ratio = 0.55;
         let e = m.validate("materials[0]").unwrap_err().to_string();
         assert!(
-            e.contains("materials[0].poisson_ratio") && e.contains("(-1, 0.5)"),
+            e.contains("materials[0].poisson_ratio") && e.contains("(-1, 0.5]"),
             "{e}"
         );
     }

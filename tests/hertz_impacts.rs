@@ -129,7 +129,7 @@ fn bad_impact_input_names_field() {
     let e = run_impact(&cfg).unwrap_err().to_string();
     assert!(e.contains("restitution") && e.contains("(0, 1]"), "{e}");
     let cfg = ImpactConfig {
-        poisson: 0.5,
+        poisson: 0.6,
         ..ImpactConfig::default()
     };
     assert!(run_impact(&cfg)

@@ -78,7 +78,7 @@ fn bad_config_names_field() {
     .unwrap_err()
     .to_string();
     assert!(
-        e.contains("seed_material.poisson_ratio") && e.contains("(-1, 0.5)"),
+        e.contains("seed_material.poisson_ratio") && e.contains("(-1, 0.5]"),
         "{e}"
     );
     let e = ReposeConfig::from_toml("[seed_seed]\na='peanut'\nb='peanut'\nrestitution=0.0\nstatic_friction=0.4\nrolling_friction=0.1\n").unwrap_err().to_string();

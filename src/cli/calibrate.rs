@@ -1,8 +1,10 @@
 //! `clumpdem calibrate`: the paper's calibration chain (PB -> steepest ascent -> BBD ->
-//! optimum -> verification) with a report. Until the repose simulation is wired in, only the
-//! `--demo` response (a known analytic surface) is available.
+//! optimum -> verification) run on the repose simulation, with a report. `--quick` runs small
+//! piles of coarse seeds (minutes); `--demo` a known analytic surface (tests the chain).
 
-use anyhow::{bail, Result};
+use anyhow::Result;
+use clumpdem::experiments::repose::{load_clump, ClumpSource, ReposeConfig};
+use clumpdem::study::calibrate::repose_response;
 use clumpdem::study::campaign::{CampaignConfig, Point, Response};
 use clumpdem::study::chain::{self, ChainConfig, FactorSpec, Stage};
 use clumpdem::study::report::{self, Reference};
@@ -35,6 +37,18 @@ pub struct Args {
     /// Use a known analytic response instead of the simulation (tests the chain and report).
     #[arg(long)]
     demo: bool,
+    /// Small piles of coarse seeds (100 seeds of the 5-sphere chain, 50 mm cylinder): minutes.
+    #[arg(long)]
+    quick: bool,
+    /// Repose config (TOML; default: the paper's verification case).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Number of seeds (overrides the config).
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Use the coarse chain peanut with this many spheres (overrides the config's clump).
+    #[arg(long)]
+    chain: Option<usize>,
     /// Hide the progress bar.
     #[arg(long)]
     quiet: bool,
@@ -52,14 +66,25 @@ fn demo_response(p: &Point, seed: u64) -> f64 {
     26.0 + 2.5 * e + 0.6 * g + 1.0 * h + 0.4 * e * g + 0.8 * e * e - 0.9 * h * h + small + noise
 }
 
+/// The repose config the campaign starts from.
+fn base_config(a: &Args) -> Result<ReposeConfig> {
+    let mut cfg = match (&a.config, a.quick) {
+        (Some(p), _) => ReposeConfig::from_toml(&std::fs::read_to_string(p)?)?,
+        (None, true) => ReposeConfig::quick(100),
+        (None, false) => ReposeConfig::default(),
+    };
+    if let Some(n) = a.seeds {
+        cfg.seeds = n;
+    }
+    if let Some(n) = a.chain {
+        cfg.clump = ClumpSource::Chain { spheres: n };
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
 /// Run `clumpdem calibrate`.
 pub fn run(a: Args) -> Result<()> {
-    if !a.demo {
-        bail!(
-            "the repose simulation is not wired into `calibrate` yet; use --demo for the analytic \
-             stand-in (plug the engine in through study::chain::campaign_evaluator)"
-        );
-    }
     let factors = match &a.levels {
         Some(p) => FactorSpec::from_csv(p)?,
         None => FactorSpec::from_csv_str(TABLE2, "paper Table 2")?,
@@ -73,11 +98,17 @@ pub fn run(a: Args) -> Result<()> {
         progress: !a.quiet,
         ..Default::default()
     };
+    let base = base_config(&a)?;
+    let clump = load_clump(&base)?;
     let sim = |_: Stage, p: &Point, _: u32, seed: u64| -> clumpdem::Result<Response> {
-        Ok(Response::from([(
-            "angle_deg".to_string(),
-            demo_response(p, seed),
-        )]))
+        if a.demo {
+            Ok(Response::from([(
+                "angle_deg".to_string(),
+                demo_response(p, seed),
+            )]))
+        } else {
+            repose_response(&base, &clump, &cfg.factors, p, seed)
+        }
     };
     let result = chain::calibrate(&cfg, chain::campaign_evaluator(&a.out, &cc, sim))?;
     let reference = Reference {
@@ -85,8 +116,16 @@ pub fn run(a: Args) -> Result<()> {
         optimum: vec![("E".into(), 0.43), ("G".into(), 0.50), ("H".into(), 0.12)],
         verification: 25.18,
     };
-    let intro =
-        "Responses: the `--demo` analytic stand-in (a known quadratic + noise), not a simulation.";
+    let intro = if a.demo {
+        "Responses: the `--demo` analytic stand-in (a known quadratic + noise), not a simulation."
+            .to_string()
+    } else {
+        format!(
+            "Responses: the hollow-cylinder repose simulation on clumpdem: {} seeds of {:?} ({} spheres), cylinder {} mm, lift {} m/s, time step rule {:?} at {}; other parameters at Table 2's middle levels.",
+            base.seeds, base.clump, clump.spheres.len(), base.cylinder.inner_diameter * 1e3, base.cylinder.lift_speed, base.time_step.rule, base.time_step.fraction
+        )
+    };
+    let intro = intro.as_str();
     let path = report::write_report(&result, &cfg, Some(&reference), intro, &a.out)?;
     println!("{}", path.display());
     Ok(())

@@ -126,8 +126,8 @@ impl ImpactConfig {
         check_positive("density", self.density)?;
         check_positive("youngs", self.youngs)?;
         check_positive("wall-youngs", self.wall_youngs)?;
-        check_range("poisson", self.poisson, -1.0, 0.5, false, false)?;
-        check_range("wall-poisson", self.wall_poisson, -1.0, 0.5, false, false)?;
+        check_range("poisson", self.poisson, -1.0, 0.5, false, true)?;
+        check_range("wall-poisson", self.wall_poisson, -1.0, 0.5, false, true)?;
         check_positive("speed", self.speed)?;
         check_range("restitution", self.restitution, 0.0, 1.0, false, true)?;
         check_range("friction", self.friction, 0.0, f64::INFINITY, true, false)?;

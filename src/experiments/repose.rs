@@ -28,6 +28,11 @@ pub enum ClumpSource {
         /// Number of spheres.
         spheres: usize,
     },
+    /// The coarse chain peanut (`ClumpModel::chain_peanut`): cheap, for quick studies and tests.
+    Chain {
+        /// Number of spheres (>= 2).
+        spheres: usize,
+    },
     /// A clump model file (x, y, z, r per sphere in metres, body frame).
     File {
         /// Path of the CSV.
@@ -160,6 +165,25 @@ impl Default for ReposeConfig {
 }
 
 impl ReposeConfig {
+    /// A cheap variant for quick studies and tests: `seeds` coarse 5-sphere chain seeds into a
+    /// 50 mm cylinder lifted 80 mm at 0.2 m/s, no VTK (seconds per run).
+    pub fn quick(seeds: usize) -> Self {
+        let mut cfg = ReposeConfig::default();
+        cfg.seeds = seeds;
+        cfg.clump = ClumpSource::Chain { spheres: 5 };
+        cfg.cylinder.inner_diameter = 0.05;
+        cfg.cylinder.lift_height = 0.08;
+        cfg.cylinder.lift_speed = 0.2;
+        cfg.factory_region = Region::Cylinder {
+            base: [0.0, 0.0, 0.06],
+            radius: 0.015,
+            height: 0.06,
+        };
+        cfg.measure.surface_cell_m = 0.004;
+        cfg.vtk_interval = 0.0;
+        cfg
+    }
+
     /// Read a TOML config (unknown fields are errors).
     pub fn from_toml(text: &str) -> Result<Self> {
         let c: ReposeConfig =
@@ -496,6 +520,7 @@ pub fn run_repose(
 pub fn load_clump(cfg: &ReposeConfig) -> Result<ClumpModel> {
     match &cfg.clump {
         ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
+        ClumpSource::Chain { spheres } => Ok(ClumpModel::chain_peanut(*spheres)),
         ClumpSource::File { path } => {
             crate::clump::read_model(path, Some(cfg.seed_material.density))
         }

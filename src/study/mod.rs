@@ -1,5 +1,6 @@
 //! Studies: designs of experiments, calibration campaigns, the closed loop.
 
+pub mod calibrate;
 pub mod campaign;
 pub mod chain;
 pub mod doe;

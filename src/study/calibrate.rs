@@ -1,0 +1,81 @@
+//! Calibration on the engine: the paper's Table 2 parameters set on a repose config, and the
+//! repose simulation of a design point as a campaign response.
+
+use crate::clump::ClumpModel;
+use crate::error::{Error, Result};
+use crate::experiments::repose::{run_repose, ReposeConfig};
+use crate::study::campaign::{Point, Response};
+use crate::study::chain::FactorSpec;
+
+/// Set a Table 2 parameter, named as in its `name` column, on a repose config (shear modulus in
+/// MPa as Table 2 gives it).
+pub fn set_parameter(cfg: &mut ReposeConfig, name: &str, value: f64) -> Result<()> {
+    match name {
+        "poisson_ratio_seed" => cfg.seed_material.poisson_ratio = value,
+        "shear_modulus_seed" => cfg.seed_material.shear_modulus = value * 1e6,
+        "restitution_seed_seed" => cfg.seed_seed.restitution = value,
+        "restitution_seed_steel" => cfg.seed_steel.restitution = value,
+        "static_friction_seed_seed" => cfg.seed_seed.static_friction = value,
+        "static_friction_seed_steel" => cfg.seed_steel.static_friction = value,
+        "rolling_friction_seed_seed" => cfg.seed_seed.rolling_friction = value,
+        "rolling_friction_seed_steel" => cfg.seed_steel.rolling_friction = value,
+        _ => return Err(Error::invalid(format!("unknown calibration parameter `{name}` (Table 2 names: poisson_ratio_seed, shear_modulus_seed, restitution_seed_seed, restitution_seed_steel, static_friction_seed_seed, static_friction_seed_steel, rolling_friction_seed_seed, rolling_friction_seed_steel)"))),
+    }
+    Ok(())
+}
+
+/// The config of design point `p`: every factor of the point set through its Table 2 name; the
+/// factors it leaves out keep the base config's values (Table 2 middle levels by default).
+pub fn config_of_point(
+    base: &ReposeConfig,
+    factors: &[FactorSpec],
+    p: &Point,
+) -> Result<ReposeConfig> {
+    let mut cfg = base.clone();
+    for (letter, value) in &p.factors {
+        let spec = factors.iter().find(|f| &f.name == letter).ok_or_else(|| {
+            Error::invalid(format!(
+                "design factor `{letter}` is not in the factor table"
+            ))
+        })?;
+        set_parameter(&mut cfg, &spec.description, *value)?;
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// Simulate design point `p` with `seed`: the response `angle_deg` (and the pile height).
+pub fn repose_response(
+    base: &ReposeConfig,
+    clump: &ClumpModel,
+    factors: &[FactorSpec],
+    p: &Point,
+    seed: u64,
+) -> Result<Response> {
+    let mut cfg = config_of_point(base, factors, p)?;
+    cfg.seed = seed;
+    cfg.vtk_interval = 0.0;
+    let (r, _) = run_repose(&cfg, clump, None, &mut |_| {})?;
+    Ok(Response::from([
+        ("angle_deg".to_string(), r.angle_deg),
+        ("pile_height_m".to_string(), r.pile_height_m),
+    ]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_map_to_config_fields() {
+        let mut c = ReposeConfig::default();
+        set_parameter(&mut c, "shear_modulus_seed", 7.0).unwrap();
+        set_parameter(&mut c, "rolling_friction_seed_steel", 0.2).unwrap();
+        assert_eq!(c.seed_material.shear_modulus, 7.0e6);
+        assert_eq!(c.seed_steel.rolling_friction, 0.2);
+        assert!(set_parameter(&mut c, "moisture", 1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("moisture"));
+    }
+}
