@@ -339,3 +339,47 @@ fn attractive_option_is_selectable() {
     let w = world_with(1e-6, opts, 0.0);
     assert!(!w.coefficients(0, 0).clamp_attractive);
 }
+
+/// Same result on 1 and 2 threads: the contact loop is parallel but its sums are in a fixed order.
+#[test]
+fn same_result_on_one_and_two_threads() {
+    let on = |n: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| pour(false, RollingModel::ConstantTorque))
+    };
+    assert_eq!(on(1), on(2));
+}
+
+/// A run that blows up stops with the step, the body and the cause.
+#[test]
+fn blow_up_names_step_body_and_cause() {
+    let opts = ContactOptions {
+        max_overlap_fraction: 0.25,
+        ..ContactOptions::default()
+    };
+    let mut w = world_with(2e-4, opts, 0.0); // far above the stable step of this contact
+    w.gravity = Vec3::zeros();
+    plate(&mut w);
+    let st = w
+        .add_seed_type("s", ClumpModel::single_sphere(0.002, 1390.0), "peanut")
+        .unwrap();
+    w.add_seed(
+        st,
+        Vec3::new(0.0, 0.0, 0.0025),
+        UnitQuaternion::identity(),
+        Vec3::new(0.0, 0.0, -20.0),
+        Vec3::zeros(),
+    )
+    .unwrap();
+    let err = (0..100)
+        .find_map(|_| sim::step(&mut w, &mut []).err())
+        .expect("must stop");
+    let s = err.to_string();
+    assert!(
+        s.contains("step") && s.contains("body 0") && s.contains("overlap"),
+        "{s}"
+    );
+}

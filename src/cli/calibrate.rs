@@ -94,7 +94,11 @@ pub fn run(a: Args) -> Result<()> {
         replicates: a.replicates,
         seed: a.seed,
         threads: a.threads,
-        responses: vec!["angle_deg".into()],
+        responses: if a.demo {
+            vec!["angle_deg".into()]
+        } else {
+            vec!["angle_deg".into(), "pile_height_m".into()]
+        },
         progress: !a.quiet,
         ..Default::default()
     };
