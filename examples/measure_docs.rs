@@ -1,6 +1,6 @@
-//! Produces the tables and the picture of docs/measure.md (ignored in normal runs):
+//! Produces the tables and the picture of docs/measure.md:
 //!
-//!     cargo test --release --test measure_docs -- --ignored --nocapture
+//!     cargo run --release --example measure_docs
 //!
 //! It prints Markdown tables and writes docs/img/measure_cone30.png.
 
@@ -40,9 +40,7 @@ fn truths(spec: &ConeSpec, cfg: &MeasureConfig) -> (f64, f64) {
     (sil, surf)
 }
 
-#[test]
-#[ignore]
-fn docs_table_and_picture() {
+fn main() {
     let cfg = MeasureConfig::default();
     let cases = [
         Case {
