@@ -202,9 +202,21 @@ pub struct VtkWriter {
 }
 
 impl VtkWriter {
-    /// A writer into `dir` (created).
+    /// A writer into `dir` (created; frames of an earlier run there are removed).
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        for e in std::fs::read_dir(dir)
+            .map_err(|e| Error::io(dir, e))?
+            .flatten()
+        {
+            let name = e.file_name().to_string_lossy().to_string();
+            let ours = ["bodies_", "walls_", "spheres_"]
+                .iter()
+                .any(|p| name.starts_with(p));
+            if ours && name.ends_with(".vtk") {
+                std::fs::remove_file(e.path()).map_err(|err| Error::io(e.path(), err))?;
+            }
+        }
         Ok(VtkWriter {
             dir: dir.to_path_buf(),
             frame: 0,
