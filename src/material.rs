@@ -93,6 +93,30 @@ pub struct Interaction {
 }
 
 impl Interaction {
+    /// Peanut-peanut at the paper's calibrated optimum: e 0.6 (Table 2 C middle), mu_s 0.43, mu_r 0.50.
+    pub fn peanut_peanut() -> Self {
+        Interaction {
+            a: "peanut".into(),
+            b: "peanut".into(),
+            restitution: 0.6,
+            static_friction: 0.43,
+            rolling_friction: 0.50,
+            cohesion: 0.0,
+        }
+    }
+
+    /// Peanut-steel at the paper's optimum: e 0.485 and mu_s 0.53 (Table 2 D, F middle), mu_r 0.12.
+    pub fn peanut_steel() -> Self {
+        Interaction {
+            a: "peanut".into(),
+            b: "steel".into(),
+            restitution: 0.485,
+            static_friction: 0.53,
+            rolling_friction: 0.12,
+            cohesion: 0.0,
+        }
+    }
+
     /// Check every field; the error names the field (prefixed by `path`) and its range.
     pub fn validate(&self, path: &str) -> Result<()> {
         check_range(

@@ -27,6 +27,26 @@ pub struct SpherePair {
     pub roll: Vec3,
 }
 
+/// A listed pair that carries contact history across rebuilds.
+pub trait ContactHistory {
+    /// Take over the history of the same pair from an earlier list.
+    fn take_history(&mut self, old: &Self);
+}
+
+impl ContactHistory for SpherePair {
+    fn take_history(&mut self, old: &Self) {
+        self.shear = old.shear;
+        self.roll = old.roll;
+    }
+}
+
+impl ContactHistory for WallPair {
+    fn take_history(&mut self, old: &Self) {
+        self.shear = old.shear;
+        self.roll = old.roll;
+    }
+}
+
 impl SpherePair {
     /// Sort and merge key.
     pub fn key(&self) -> (u32, u32, u32, u32) {

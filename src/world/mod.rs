@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
 use crate::contact::neighbours::{
-    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, Incidence, PairBlock,
-    SpherePair, WallPair,
+    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, ContactHistory,
+    Incidence, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
@@ -706,32 +706,14 @@ impl World {
             .filter_map(|&(a, b)| {
                 let mut pairs = self.seed_pairs_of(a, b);
                 pairs.sort_unstable_by_key(|p| p.key());
-                block_with_history(
-                    &self.pairs,
-                    (a, b),
-                    pairs,
-                    |p| p.key(),
-                    |o, n| {
-                        n.shear = o.shear;
-                        n.roll = o.roll;
-                    },
-                )
+                block_with_history(&self.pairs, (a, b), pairs, |p| p.key())
             })
             .collect();
         let fresh_walls: Vec<PairBlock<WallPair>> = mesh_jobs
             .par_iter()
             .filter_map(|&(w, i)| {
                 let pairs = self.wall_pairs_of(w as usize, i as usize);
-                block_with_history(
-                    &self.wall_pairs,
-                    (w, i),
-                    pairs,
-                    |p| p.key(),
-                    |o, n| {
-                        n.shear = o.shear;
-                        n.roll = o.roll;
-                    },
-                )
+                block_with_history(&self.wall_pairs, (w, i), pairs, |p| p.key())
             })
             .collect();
         let keep = |a: u32, b: u32| {
@@ -913,18 +895,19 @@ impl World {
 
 /// A block of `pairs` under `key`, with the history of the matching pairs of the old block of
 /// the same key (found by binary search in the sorted `old`); `None` when empty.
-fn block_with_history<T: Copy, K: Ord>(
+fn block_with_history<T: Copy + ContactHistory, K: Ord>(
     old: &[PairBlock<T>],
     key: (u32, u32),
     mut pairs: Vec<T>,
     pair_key: impl Fn(&T) -> K,
-    copy: impl Fn(&T, &mut T),
 ) -> Option<PairBlock<T>> {
     if pairs.is_empty() {
         return None;
     }
     if let Ok(k) = old.binary_search_by_key(&key, |b| b.key) {
-        carry_history(&old[k].pairs, &mut pairs, pair_key, copy);
+        carry_history(&old[k].pairs, &mut pairs, pair_key, |o, n| {
+            n.take_history(o)
+        });
     }
     Some(PairBlock {
         key,
