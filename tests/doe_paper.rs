@@ -540,7 +540,8 @@ fn cli_calibrate_demo_writes_report() {
     assert!(out.trim().ends_with("report.md"));
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("Selected: **E, G, H**") && md.contains("Verification at the optimum"));
-    let (ok, _, err) = clumpdem(&["calibrate", "--out", &d]);
-    assert!(!ok && err.contains("--demo"), "{err}");
+    // a simulation campaign refuses to resume into the demo's files
+    let (ok, _, err) = clumpdem(&["calibrate", "--quick", "--out", &d]);
+    assert!(!ok && err.contains("another campaign"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
