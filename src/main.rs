@@ -25,6 +25,10 @@ enum Command {
     Doe(cli::doe::Command),
     /// Calibrate like the paper: PB, steepest ascent, BBD, optimum, verification, report.
     Calibrate(cli::calibrate::Args),
+    /// Blind measured-style data from a truth model with one hidden effect.
+    Synth(cli::synth::Args),
+    /// Find the effect the calibrated model lacks in measured data; report before/after.
+    Diagnose(cli::diagnose::Args),
 }
 
 fn main() {
@@ -35,6 +39,8 @@ fn main() {
         Command::Impact(a) => cli::impact::run(a),
         Command::Repose(a) => cli::repose::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Synth(a) => cli::synth::run(a),
+        Command::Diagnose(a) => cli::diagnose::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

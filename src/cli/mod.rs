@@ -2,6 +2,8 @@
 
 pub mod calibrate;
 pub mod clump;
+pub mod diagnose;
 pub mod doe;
 pub mod impact;
 pub mod repose;
+pub mod synth;

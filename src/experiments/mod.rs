@@ -2,5 +2,6 @@
 //! and seeder mechanisms.
 
 pub mod impact;
+pub mod lab;
 pub mod repose;
 pub mod seeder;

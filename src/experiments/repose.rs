@@ -276,6 +276,20 @@ pub fn build_world(
     cfg: &ReposeConfig,
     clump: &ClumpModel,
 ) -> Result<(World, usize, usize, f64, f64)> {
+    let (w, types, cyl, dt, stable) = build_world_mixed(cfg, std::slice::from_ref(clump))?;
+    Ok((w, types[0], cyl, dt, stable))
+}
+
+/// Build the world with one seed type per clump (a size distribution); the time step follows
+/// the lightest clump and the skin the smallest sphere.
+pub fn build_world_mixed(
+    cfg: &ReposeConfig,
+    clumps: &[ClumpModel],
+) -> Result<(World, Vec<usize>, usize, f64, f64)> {
+    let clump = clumps
+        .iter()
+        .min_by(|a, b| a.mass.total_cmp(&b.mass))
+        .ok_or_else(|| Error::invalid("repose: at least one clump"))?;
     let youngs_eff = PairCoefficients::new(
         &cfg.seed_material,
         &cfg.steel,
@@ -319,8 +333,18 @@ pub fn build_world(
         &cfg.steel.name,
         Motion::fixed(),
     )?;
-    let st = w.add_seed_type("seed", clump.clone(), &seed_name)?;
-    Ok((w, st, cyl, dt, stable))
+    let types = clumps
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let name = match clumps.len() {
+                1 => "seed".to_string(),
+                _ => format!("seed-{k}"),
+            };
+            w.add_seed_type(&name, c.clone(), &seed_name)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((w, types, cyl, dt, stable))
 }
 
 /// Remove seeds that fell off the plate; returns how many.
@@ -360,9 +384,20 @@ pub fn run_repose(
     out_dir: Option<&Path>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<(ReposeResult, Measurement)> {
+    run_repose_mixed(cfg, std::slice::from_ref(clump), out_dir, progress)
+}
+
+/// [`run_repose`] with seeds drawn uniformly from several clumps (a size distribution).
+pub fn run_repose_mixed(
+    cfg: &ReposeConfig,
+    clumps: &[ClumpModel],
+    out_dir: Option<&Path>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(ReposeResult, Measurement)> {
     cfg.validate()?;
     let start = Instant::now();
-    let (mut w, st, cyl, dt, stable) = build_world(cfg, clump)?;
+    let (mut w, types, cyl, dt, stable) = build_world_mixed(cfg, clumps)?;
+    let clump = &clumps[0];
     let fc = FactoryConfig {
         region: cfg.factory_region.clone(),
         rate: cfg.factory_rate,
@@ -371,7 +406,7 @@ pub fn run_repose(
         start: 0.0,
         attempts: 20,
     };
-    let mut factories = [Factory::new(fc, st, cfg.seed)?];
+    let mut factories = [Factory::with_types(fc, &types, cfg.seed)?];
     let mut vtk = match out_dir {
         Some(d) if cfg.vtk_interval > 0.0 => Some(VtkWriter::new(&d.join("vtk"))?),
         _ => None,

@@ -2,5 +2,6 @@
 
 pub mod campaign;
 pub mod chain;
+pub mod closed_loop;
 pub mod doe;
 pub mod report;

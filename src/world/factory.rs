@@ -90,6 +90,8 @@ pub struct Factory {
     /// Seeds created so far.
     pub created: usize,
     rng: ChaCha8Rng,
+    /// Seed types drawn from, uniformly at random per seed (empty: always `seed_type`).
+    mix: Vec<usize>,
 }
 
 /// A uniformly random rotation (Shoemake's method via a normalised Gaussian 4-vector).
@@ -119,7 +121,30 @@ impl Factory {
             seed_type,
             created: 0,
             rng: ChaCha8Rng::seed_from_u64(seed),
+            mix: vec![],
         })
+    }
+
+    /// A factory that draws each seed's type uniformly from `types` (a size distribution as
+    /// equally likely classes); one type behaves exactly like [`Factory::new`].
+    pub fn with_types(config: FactoryConfig, types: &[usize], seed: u64) -> Result<Self> {
+        let first = *types
+            .first()
+            .ok_or_else(|| Error::invalid("factory: at least one seed type"))?;
+        let mut f = Factory::new(config, first, seed)?;
+        if types.len() > 1 {
+            f.mix = types.to_vec();
+        }
+        Ok(f)
+    }
+
+    /// The type of the next seed (draws from the RNG only for a mixture).
+    fn next_type(&mut self) -> usize {
+        if self.mix.is_empty() {
+            self.seed_type
+        } else {
+            self.mix[self.rng.gen_range(0..self.mix.len())]
+        }
     }
 
     /// Whether every seed has been created.
@@ -154,17 +179,12 @@ impl Factory {
         let mut made = 0;
         while self.created < due {
             let mut placed = false;
+            let st = self.next_type();
             for _ in 0..self.config.attempts {
                 let p = self.sample();
                 let q = random_rotation(&mut self.rng);
-                if fits(world, self.seed_type, &p, &q) {
-                    world.add_seed(
-                        self.seed_type,
-                        p,
-                        q,
-                        Vec3::from(self.config.velocity),
-                        Vec3::zeros(),
-                    )?;
+                if fits(world, st, &p, &q) {
+                    world.add_seed(st, p, q, Vec3::from(self.config.velocity), Vec3::zeros())?;
                     self.created += 1;
                     made += 1;
                     placed = true;

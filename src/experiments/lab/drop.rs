@@ -1,0 +1,97 @@
+//! The drop test: a seed lying flat is dropped onto a steel plate; the rise of its centre of
+//! mass after the first impact over the drop height is the rebound height ratio (about e^2
+//! for a sphere of restitution e).
+
+use std::collections::BTreeMap;
+
+use nalgebra::UnitQuaternion;
+use serde::{Deserialize, Serialize};
+
+use super::inclined::model_with_spheres;
+use super::{check_conditions, condition_f64, Conditions, LabModel};
+use crate::error::{check_positive, Result};
+use crate::world::{Motion, WallShape};
+use crate::Vec3;
+
+/// The drop test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DropConfig {
+    /// Drop height of the lowest point above the plate (m).
+    pub drop_height_m: f64,
+    /// Time cap (s).
+    pub time_cap: f64,
+}
+
+impl Default for DropConfig {
+    fn default() -> Self {
+        DropConfig {
+            drop_height_m: 0.05,
+            time_cap: 1.0,
+        }
+    }
+}
+
+impl DropConfig {
+    /// Check the fields; errors name them.
+    pub fn validate(&self) -> Result<()> {
+        check_positive("drop.drop_height_m", self.drop_height_m)?;
+        check_positive("drop.time_cap", self.time_cap)
+    }
+
+    /// Run at conditions `drop_height_m`, `spheres`: observable `rebound_height_ratio`.
+    pub fn run(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
+        check_conditions("drop", c, &["drop_height_m", "spheres"])?;
+        let mut cfg = self.clone();
+        if let Some(h) = condition_f64(c, "drop_height_m")? {
+            cfg.drop_height_m = h;
+        }
+        cfg.validate()?;
+        let model = model_with_spheres(model, c)?;
+        let seed = model.seed.clump()?;
+        let mut w = model.world(&seed, false)?;
+        w.add_wall(
+            "plate",
+            WallShape::Plane {
+                point: Vec3::zeros(),
+                normal: Vec3::z(),
+                half_extents: None,
+            },
+            &model.steel.name,
+            Motion::fixed(),
+        )?;
+        let st = w.add_seed_type("seed", seed.clone(), &model.seed_material.name)?;
+        let rest = -seed
+            .surface_spheres()
+            .map(|s| s.center[2] - s.radius)
+            .fold(f64::INFINITY, f64::min);
+        let q = UnitQuaternion::identity();
+        let i = w.add_seed(
+            st,
+            Vec3::new(0.0, 0.0, rest + cfg.drop_height_m),
+            q,
+            Vec3::zeros(),
+            Vec3::zeros(),
+        )?;
+        let mut rising = false;
+        let mut top = rest;
+        while w.time < cfg.time_cap {
+            crate::sim::step(&mut w, &mut [])?;
+            let (z, vz) = (w.bodies.pos[i].z, w.bodies.vel[i].z);
+            if vz > 0.0 && z < rest + 0.5 * cfg.drop_height_m {
+                rising = true;
+            }
+            if rising {
+                top = top.max(z);
+                if vz < 0.0 {
+                    break;
+                }
+            }
+        }
+        let ratio = ((top - rest) / cfg.drop_height_m).max(0.0);
+        Ok(BTreeMap::from([(
+            "rebound_height_ratio".to_string(),
+            ratio,
+        )]))
+    }
+}

@@ -1,0 +1,235 @@
+//! The virtual seed lab: the experiments a seed lab runs, each a config (serde, defaults,
+//! `validate`) with a cheap size for tests and a full size for real use, each reporting its
+//! observables under the fixed names of [`OBSERVABLES`].
+//!
+//! - `repose`: the hollow-cylinder angle of repose ([`crate::experiments::repose`]) at any
+//!   cylinder diameter, lift speed, seed count and sphere count;
+//! - `inclined_sliding`: a plate of bonded seeds on a plane tilted slowly until it slides;
+//! - `inclined_rolling`: a single seed on a plane tilted slowly until it rolls;
+//! - `drop`: a seed dropped flat onto a steel plate, rebound height over drop height;
+//! - `drum`: a rotating drum, the dynamic angle of the bed (the flowing test).
+//!
+//! Every experiment runs a [`LabModel`]: the seed, the materials, the interactions and the
+//! contact options that the closed loop calibrates and extends with effects.
+
+pub mod drop;
+pub mod drum;
+pub mod inclined;
+pub mod model;
+pub mod repose_lab;
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+pub use model::{LabModel, SeedShape};
+
+/// Conditions of one run: field name (SI units in the name) to value as written.
+pub type Conditions = BTreeMap<String, String>;
+
+/// One documented observable: name, unit, experiment, and the run-to-run scatter of the cheap
+/// lab size (used as the model's share of a residual's uncertainty).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObservableSpec {
+    /// Fixed name.
+    pub name: &'static str,
+    /// Unit as written in the data.
+    pub unit: &'static str,
+    /// The experiment that reports it.
+    pub experiment: &'static str,
+    /// Typical scatter of one cheap run with another random seed, in `unit`.
+    pub model_scatter: f64,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+/// Every observable the lab reports (names fixed: measured files use them).
+pub const OBSERVABLES: &[ObservableSpec] = &[
+    ObservableSpec {
+        name: "angle_of_repose",
+        unit: "deg",
+        experiment: "repose",
+        model_scatter: 1.0,
+        doc: "angle of repose of the pile, mean over views and flanks",
+    },
+    ObservableSpec {
+        name: "pile_height",
+        unit: "m",
+        experiment: "repose",
+        model_scatter: 1.0e-3,
+        doc: "height of the pile above the plate",
+    },
+    ObservableSpec {
+        name: "pile_base_radius",
+        unit: "m",
+        experiment: "repose",
+        model_scatter: 2.0e-3,
+        doc: "radius of the pile's base",
+    },
+    ObservableSpec {
+        name: "seeds_lost",
+        unit: "1",
+        experiment: "repose",
+        model_scatter: 1.0,
+        doc: "seeds that left the plate",
+    },
+    ObservableSpec {
+        name: "sliding_angle",
+        unit: "deg",
+        experiment: "inclined_sliding",
+        model_scatter: 0.3,
+        doc: "plane tilt at which a plate of bonded seeds starts to slide",
+    },
+    ObservableSpec {
+        name: "rolling_angle",
+        unit: "deg",
+        experiment: "inclined_rolling",
+        model_scatter: 0.3,
+        doc: "plane tilt at which a single seed lying across the slope starts to roll",
+    },
+    ObservableSpec {
+        name: "rebound_height_ratio",
+        unit: "1",
+        experiment: "drop",
+        model_scatter: 0.01,
+        doc: "rise of the centre of mass after the first impact over the drop height",
+    },
+    ObservableSpec {
+        name: "drum_dynamic_angle",
+        unit: "deg",
+        experiment: "drum",
+        model_scatter: 1.5,
+        doc: "inclination of the flowing bed in a rotating drum, time-averaged",
+    },
+];
+
+/// The spec of an observable by name.
+pub fn observable(name: &str) -> Result<&'static ObservableSpec> {
+    OBSERVABLES.iter().find(|o| o.name == name).ok_or_else(|| {
+        let known: Vec<&str> = OBSERVABLES.iter().map(|o| o.name).collect();
+        Error::invalid(format!(
+            "unknown observable `{name}` (known: {})",
+            known.join(", ")
+        ))
+    })
+}
+
+/// The experiment names, in report order.
+pub const EXPERIMENTS: &[&str] = &[
+    "repose",
+    "inclined_sliding",
+    "inclined_rolling",
+    "drop",
+    "drum",
+];
+
+/// The configs of every experiment of the lab.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LabConfig {
+    /// The model the experiments run (the declared base model).
+    pub model: LabModel,
+    /// Hollow-cylinder repose.
+    pub repose: repose_lab::ReposeLabConfig,
+    /// Bonded-seed plate sliding.
+    pub inclined_sliding: inclined::InclinedConfig,
+    /// Single seed rolling.
+    pub inclined_rolling: inclined::InclinedConfig,
+    /// Drop test.
+    pub drop: drop::DropConfig,
+    /// Rotating drum.
+    pub drum: drum::DrumConfig,
+}
+
+impl Default for LabConfig {
+    fn default() -> Self {
+        LabConfig::cheap()
+    }
+}
+
+impl LabConfig {
+    /// Cheap sizes: coarse 5-sphere chain seeds, tens of seeds per bulk test (seconds per run).
+    pub fn cheap() -> Self {
+        LabConfig {
+            model: LabModel::cheap(),
+            repose: repose_lab::ReposeLabConfig::cheap(),
+            inclined_sliding: inclined::InclinedConfig::sliding(),
+            inclined_rolling: inclined::InclinedConfig::rolling(),
+            drop: drop::DropConfig::default(),
+            drum: drum::DrumConfig::cheap(),
+        }
+    }
+
+    /// Full sizes: the paper's 1176-sphere peanut, 450 seeds in the 80 mm cylinder.
+    pub fn full() -> Self {
+        LabConfig {
+            model: LabModel::full(),
+            repose: repose_lab::ReposeLabConfig::full(),
+            drum: drum::DrumConfig::full(),
+            ..LabConfig::cheap()
+        }
+    }
+
+    /// Read a TOML config (unknown fields are errors).
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let c: LabConfig =
+            toml::from_str(text).map_err(|e| Error::invalid(format!("lab config: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Check every experiment; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        self.model.validate("model")?;
+        self.repose.validate()?;
+        self.inclined_sliding.validate("inclined_sliding")?;
+        self.inclined_rolling.validate("inclined_rolling")?;
+        self.drop.validate()?;
+        self.drum.validate()
+    }
+
+    /// Run `experiment` at `conditions` with `model`; observables by name (unknown experiment
+    /// or condition names are errors that list the known ones).
+    pub fn run(
+        &self,
+        experiment: &str,
+        conditions: &Conditions,
+        model: &LabModel,
+    ) -> Result<BTreeMap<String, f64>> {
+        match experiment {
+            "repose" => self.repose.run(conditions, model),
+            "inclined_sliding" => self.inclined_sliding.run_sliding(conditions, model),
+            "inclined_rolling" => self.inclined_rolling.run_rolling(conditions, model),
+            "drop" => self.drop.run(conditions, model),
+            "drum" => self.drum.run(conditions, model),
+            _ => Err(Error::invalid(format!(
+                "unknown experiment `{experiment}` (known: {})",
+                EXPERIMENTS.join(", ")
+            ))),
+        }
+    }
+}
+
+/// Read condition `name` as a number, if given; the error names the condition.
+pub fn condition_f64(c: &Conditions, name: &str) -> Result<Option<f64>> {
+    c.get(name)
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| Error::invalid(format!("condition `{name}`: `{v}` is not a number")))
+        })
+        .transpose()
+}
+
+/// Fail unless every condition is one of `known` (names the first stranger).
+pub fn check_conditions(experiment: &str, c: &Conditions, known: &[&str]) -> Result<()> {
+    match c.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => Err(Error::invalid(format!(
+            "experiment `{experiment}` has no condition `{k}` (known: {})",
+            known.join(", ")
+        ))),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,231 @@
+//! The measured-data format: a long CSV, one row per observation.
+//!
+//! Columns: `experiment`, one column per condition named after its config field with the SI
+//! unit in the name (`cylinder_diameter_m`, `lift_speed_m_s`, `seeds`, `spheres`, `surface`,
+//! `drop_height_m`, `rotation_speed_rad_s`, `tilt_rate_deg_s`, ...), `replicate`, `observable`,
+//! `value`, `unit`, and optionally `uncertainty` (one standard deviation, in `unit`). An empty
+//! condition cell means "as the config has it". Observable names and units are fixed
+//! ([`crate::experiments::lab::OBSERVABLES`]). Lines starting with `#` are comments.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::experiments::lab::{observable, Conditions};
+
+/// The fixed columns (every other column is a condition).
+pub const FIXED_COLUMNS: &[&str] = &[
+    "experiment",
+    "replicate",
+    "observable",
+    "value",
+    "unit",
+    "uncertainty",
+];
+
+/// One observation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Observation {
+    /// Experiment name (`repose`, `inclined_sliding`, ...).
+    pub experiment: String,
+    /// Conditions given on this row (missing ones take the config's values).
+    pub conditions: Conditions,
+    /// Replicate number.
+    pub replicate: u32,
+    /// Observable name.
+    pub observable: String,
+    /// Value in `unit`.
+    pub value: f64,
+    /// Unit as written.
+    pub unit: String,
+    /// One standard deviation of the measurement (in `unit`), if known.
+    pub uncertainty: Option<f64>,
+}
+
+impl Observation {
+    /// The run this observation comes from: experiment and conditions.
+    pub fn run_key(&self) -> RunKey {
+        RunKey {
+            experiment: self.experiment.clone(),
+            conditions: self.conditions.clone(),
+        }
+    }
+}
+
+/// One simulated run: an experiment at its conditions.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct RunKey {
+    /// Experiment name.
+    pub experiment: String,
+    /// Conditions.
+    pub conditions: Conditions,
+}
+
+impl RunKey {
+    /// A short label, e.g. `repose[lift_speed_m_s=0.05]`.
+    pub fn label(&self) -> String {
+        let c: Vec<String> = self
+            .conditions
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        match c.is_empty() {
+            true => self.experiment.clone(),
+            false => format!("{}[{}]", self.experiment, c.join(",")),
+        }
+    }
+}
+
+/// A measured data set.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeasuredData {
+    /// Condition columns in file order.
+    pub condition_names: Vec<String>,
+    /// The observations in file order.
+    pub rows: Vec<Observation>,
+}
+
+impl MeasuredData {
+    /// The distinct runs, sorted.
+    pub fn runs(&self) -> Vec<RunKey> {
+        let mut k: Vec<RunKey> = self.rows.iter().map(Observation::run_key).collect();
+        k.sort();
+        k.dedup();
+        k
+    }
+
+    /// Read a file (errors name the file, row and column).
+    pub fn read(path: impl AsRef<Path>) -> Result<Self> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?;
+        Self::parse(&text, &p.display().to_string())
+    }
+
+    /// Parse CSV text; `source` names it in errors.
+    pub fn parse(text: &str, source: &str) -> Result<Self> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let header: Vec<String> = rdr
+            .headers()
+            .map_err(|e| Error::invalid(format!("{source}: header: {e}")))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let col = |name: &str| header.iter().position(|h| h == name);
+        let need = |name: &str| {
+            col(name).ok_or_else(|| {
+                Error::invalid(format!(
+                    "{source}: missing column `{name}` (header: {header:?})"
+                ))
+            })
+        };
+        let (ie, ir, io, iv, iu) = (
+            need("experiment")?,
+            need("replicate")?,
+            need("observable")?,
+            need("value")?,
+            need("unit")?,
+        );
+        let iunc = col("uncertainty");
+        let conds: Vec<(usize, String)> = header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| !FIXED_COLUMNS.contains(&h.as_str()))
+            .map(|(i, h)| (i, h.clone()))
+            .collect();
+        let mut rows = vec![];
+        for (k, rec) in rdr.records().enumerate() {
+            let line = k + 2;
+            let rec = rec.map_err(|e| Error::invalid(format!("{source}: row {line}: {e}")))?;
+            let cell = |i: usize| rec.get(i).unwrap_or("").to_string();
+            let at = |c: &str| format!("{source}: row {line}, column `{c}`");
+            let num = |i: usize, c: &str| {
+                cell(i).parse::<f64>().map_err(|_| {
+                    Error::invalid(format!("{}: `{}` is not a number", at(c), cell(i)))
+                })
+            };
+            let name = cell(io);
+            let spec = observable(&name)
+                .map_err(|e| Error::invalid(format!("{}: {e}", at("observable"))))?;
+            let experiment = cell(ie);
+            if experiment != spec.experiment {
+                return Err(Error::invalid(format!(
+                    "{}: observable `{name}` belongs to experiment `{}`, not `{experiment}`",
+                    at("experiment"),
+                    spec.experiment
+                )));
+            }
+            let unit = cell(iu);
+            if unit != spec.unit {
+                return Err(Error::invalid(format!(
+                    "{}: `{name}` is in `{}`, not `{unit}`",
+                    at("unit"),
+                    spec.unit
+                )));
+            }
+            let replicate = cell(ir).parse::<u32>().map_err(|_| {
+                Error::invalid(format!(
+                    "{}: `{}` is not a replicate number",
+                    at("replicate"),
+                    cell(ir)
+                ))
+            })?;
+            let value = num(iv, "value")?;
+            let uncertainty = match iunc.map(cell).filter(|s| !s.is_empty()) {
+                Some(_) => Some(num(iunc.unwrap(), "uncertainty")?).filter(|u| *u > 0.0),
+                None => None,
+            };
+            let conditions: BTreeMap<String, String> = conds
+                .iter()
+                .map(|(i, h)| (h.clone(), cell(*i)))
+                .filter(|(_, v)| !v.is_empty())
+                .collect();
+            rows.push(Observation {
+                experiment,
+                conditions,
+                replicate,
+                observable: name,
+                value,
+                unit,
+                uncertainty,
+            });
+        }
+        if rows.is_empty() {
+            return Err(Error::invalid(format!("{source}: no observations")));
+        }
+        Ok(MeasuredData {
+            condition_names: conds.into_iter().map(|c| c.1).collect(),
+            rows,
+        })
+    }
+
+    /// Write as CSV (condition columns: every condition any row uses, sorted).
+    pub fn to_csv(&self) -> String {
+        let mut names: Vec<String> = self
+            .rows
+            .iter()
+            .flat_map(|r| r.conditions.keys().cloned())
+            .collect();
+        names.sort();
+        names.dedup();
+        let mut out = String::from("experiment");
+        for n in &names {
+            out += &format!(",{n}");
+        }
+        out += ",replicate,observable,value,unit,uncertainty\n";
+        for r in &self.rows {
+            out += &r.experiment;
+            for n in &names {
+                out += &format!(",{}", r.conditions.get(n).map_or("", String::as_str));
+            }
+            let u = r.uncertainty.map_or(String::new(), |u| format!("{u:.6e}"));
+            out += &format!(
+                ",{},{},{:.6e},{},{u}\n",
+                r.replicate, r.observable, r.value, r.unit
+            );
+        }
+        out
+    }
+}

@@ -1,0 +1,502 @@
+//! Closing the loop with measured data: calibrate the declared model to the data, find where
+//! it misses, trace the residual to a missing effect, add it, re-calibrate and report the
+//! error before and after (fitted and held out). See `docs/closed_loop.md`.
+//!
+//! The loop is a first-order (Gauss-Newton) response surface around the declared model `M0`:
+//! every run of the data is simulated at `M0`, at `M0` with each base parameter stepped, and at
+//! `M0` with each candidate effect at its reference value (common random numbers: one random
+//! seed for all). Misfits and sensitivities are normalised by each observation's uncertainty
+//! (the measurement's, combined with the lab's run-to-run scatter); each candidate is fitted by
+//! weighted least squares with a Gaussian prior on the base parameters, scored by BIC (and AIC)
+//! and leave-one-condition-out error. The winner must beat `none` by `bic_margin` and lower the
+//! held-out error. With `verify`, the calibrated models before and after are simulated again
+//! and the errors reported are those of the simulations.
+
+pub mod data;
+pub mod effects;
+pub mod fit;
+pub mod report;
+pub mod synth;
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::experiments::lab::{observable, LabConfig, LabModel};
+pub use data::{MeasuredData, Observation, RunKey};
+pub use effects::{apply, effect, EffectSpec, EffectValue, EFFECTS};
+use fit::{aic, bic, rms, Problem};
+
+/// A base parameter that the loop calibrates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseParameter {
+    /// Name: `seed_seed.static_friction`, `seed_seed.rolling_friction`,
+    /// `seed_steel.static_friction`, `seed_steel.rolling_friction` or `seed_seed.restitution`.
+    pub name: String,
+    /// Finite-difference step.
+    pub step: f64,
+    /// Prior SD around the declared value (keeps unidentified parameters near it).
+    pub prior_sd: f64,
+    /// Allowed range.
+    pub range: (f64, f64),
+}
+
+/// Read or write a base parameter of a model.
+fn base_slot<'a>(m: &'a mut LabModel, name: &str) -> Result<&'a mut f64> {
+    Ok(match name {
+        "seed_seed.static_friction" => &mut m.seed_seed.static_friction,
+        "seed_seed.rolling_friction" => &mut m.seed_seed.rolling_friction,
+        "seed_seed.restitution" => &mut m.seed_seed.restitution,
+        "seed_steel.static_friction" => &mut m.seed_steel.static_friction,
+        "seed_steel.rolling_friction" => &mut m.seed_steel.rolling_friction,
+        _ => return Err(Error::invalid(format!("unknown base parameter `{name}`"))),
+    })
+}
+
+/// The value of base parameter `name` in `m`.
+pub fn base_get(m: &LabModel, name: &str) -> Result<f64> {
+    let mut c = m.clone();
+    Ok(*base_slot(&mut c, name)?)
+}
+
+/// `m` with base parameter `name` set to `v`.
+pub fn base_set(m: &LabModel, name: &str, v: f64) -> Result<LabModel> {
+    let mut c = m.clone();
+    *base_slot(&mut c, name)? = v;
+    Ok(c)
+}
+
+/// Settings of a diagnosis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiagnoseConfig {
+    /// The lab (its `model` is the declared base model).
+    pub lab: LabConfig,
+    /// The base parameters calibrated.
+    pub parameters: Vec<BaseParameter>,
+    /// Candidate effects (names from the library; `none` is always included).
+    pub effects: Vec<String>,
+    /// BIC units by which an effect must beat `none`.
+    pub bic_margin: f64,
+    /// Simulate the calibrated models before and after (else first-order predictions).
+    pub verify: bool,
+}
+
+impl Default for DiagnoseConfig {
+    fn default() -> Self {
+        let p = |name: &str, step, prior_sd, range| BaseParameter {
+            name: name.into(),
+            step,
+            prior_sd,
+            range,
+        };
+        DiagnoseConfig {
+            lab: LabConfig::cheap(),
+            parameters: vec![
+                p("seed_seed.static_friction", 0.1, 0.15, (0.1, 1.0)),
+                p("seed_seed.rolling_friction", 0.15, 0.15, (0.02, 1.0)),
+            ],
+            effects: EFFECTS.iter().skip(1).map(|e| e.name.to_string()).collect(),
+            bic_margin: 2.0,
+            verify: true,
+        }
+    }
+}
+
+impl DiagnoseConfig {
+    /// Read a TOML config (unknown fields are errors).
+    pub fn from_toml(text: &str) -> Result<Self> {
+        let c: DiagnoseConfig =
+            toml::from_str(text).map_err(|e| Error::invalid(format!("diagnose config: {e}")))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Check the lab, parameter names and effect names.
+    pub fn validate(&self) -> Result<()> {
+        self.lab.validate()?;
+        for p in &self.parameters {
+            base_get(&self.lab.model, &p.name)?;
+            if !(p.step > 0.0 && p.prior_sd > 0.0 && p.range.0 < p.range.1) {
+                return Err(Error::invalid(format!(
+                    "parameter `{}`: step and prior_sd must be > 0 and range increasing",
+                    p.name
+                )));
+            }
+        }
+        for e in &self.effects {
+            effect(e)?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs the lab with a cache: one simulation per (model, run), reused within a process.
+pub struct Simulator {
+    /// The lab.
+    pub lab: LabConfig,
+    cache: Mutex<HashMap<String, BTreeMap<String, f64>>>,
+    /// Simulations run (cache misses).
+    pub simulations: std::sync::atomic::AtomicUsize,
+    /// Runs that failed (label and error), reported as missing observables.
+    pub failures: Mutex<Vec<String>>,
+}
+
+impl Simulator {
+    /// A simulator of `lab` with an empty cache.
+    pub fn new(lab: LabConfig) -> Self {
+        Simulator {
+            lab,
+            cache: Mutex::new(HashMap::new()),
+            simulations: Default::default(),
+            failures: Mutex::new(vec![]),
+        }
+    }
+
+    /// Observables of every run under `model` (runs in parallel; a failed run gives none).
+    pub fn predict(&self, model: &LabModel, runs: &[RunKey]) -> Vec<BTreeMap<String, f64>> {
+        let mkey = serde_json::to_string(model).expect("model serialises");
+        runs.par_iter()
+            .map(|run| {
+                let key = format!("{mkey}|{}", run.label());
+                if let Some(v) = self.cache.lock().unwrap().get(&key) {
+                    return v.clone();
+                }
+                self.simulations
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                let v = match self.lab.run(&run.experiment, &run.conditions, model) {
+                    Ok(v) => v,
+                    Err(e) => {
+                        self.failures
+                            .lock()
+                            .unwrap()
+                            .push(format!("{}: {e}", run.label()));
+                        BTreeMap::new()
+                    }
+                };
+                self.cache.lock().unwrap().insert(key, v.clone());
+                v
+            })
+            .collect()
+    }
+
+    /// The prediction of every observation of `data` under `model` (NaN where missing).
+    pub fn predict_rows(&self, model: &LabModel, data: &MeasuredData) -> Vec<f64> {
+        let runs = data.runs();
+        let out = self.predict(model, &runs);
+        data.rows
+            .iter()
+            .map(|r| {
+                let k = runs.binary_search(&r.run_key()).expect("run of the data");
+                out[k].get(&r.observable).copied().unwrap_or(f64::NAN)
+            })
+            .collect()
+    }
+}
+
+/// One candidate's score.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// Effect name (`none` for the base model).
+    pub effect: String,
+    /// The criterion used to choose (BIC).
+    pub criterion: f64,
+    /// BIC.
+    pub bic: f64,
+    /// AIC.
+    pub aic: f64,
+    /// Sum of squared normalised residuals of the fit.
+    pub chi2: f64,
+    /// Parameters fitted (base parameters and the effect's).
+    pub parameters_fitted: usize,
+    /// Share of the base model's chi^2 that the effect explains.
+    pub explained: f64,
+    /// RMS of normalised residuals, fitted (first-order).
+    pub error: f64,
+    /// RMS of leave-one-condition-out residuals (first-order).
+    pub held_out_error: f64,
+    /// Effect parameter fitted (empty for `none` and switches).
+    pub effect_parameters: BTreeMap<String, f64>,
+    /// Base parameters fitted.
+    pub base_parameters: BTreeMap<String, f64>,
+}
+
+/// The outcome of a diagnosis: what `diagnose --json` prints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Diagnosis {
+    /// Effect chosen, or `none`.
+    pub effect: String,
+    /// Its parameters.
+    pub effect_parameters: BTreeMap<String, f64>,
+    /// RMS of normalised residuals of the calibrated base model.
+    pub error_before: f64,
+    /// RMS of normalised residuals of the re-calibrated model with the effect.
+    pub error_after: f64,
+    /// Leave-one-condition-out RMS of the base model.
+    pub held_out_error_before: f64,
+    /// Leave-one-condition-out RMS with the effect.
+    pub held_out_error_after: f64,
+    /// Every candidate, `none` first.
+    pub candidates: Vec<Candidate>,
+    /// Calibrated base parameters without the effect.
+    pub base_parameters_before: BTreeMap<String, f64>,
+    /// Re-calibrated base parameters with the effect.
+    pub base_parameters_after: BTreeMap<String, f64>,
+    /// Whether the before/after errors come from simulations (else first-order predictions).
+    pub verified: bool,
+    /// Observations used.
+    pub observations: usize,
+    /// Simulations run.
+    pub simulations: usize,
+    /// Normalised residuals per observation, before.
+    pub residuals_before: Vec<f64>,
+    /// Normalised residuals per observation, after.
+    pub residuals_after: Vec<f64>,
+    /// Runs that failed to simulate.
+    pub failures: Vec<String>,
+}
+
+/// The normalising SD of each observation: its uncertainty combined with the lab's scatter.
+pub fn sigmas(data: &MeasuredData) -> Result<Vec<f64>> {
+    data.rows
+        .iter()
+        .map(|r| {
+            let s = observable(&r.observable)?.model_scatter;
+            let u = r.uncertainty.unwrap_or(0.0);
+            Ok((u * u + s * s).sqrt())
+        })
+        .collect()
+}
+
+/// The simulations a diagnosis shares across data sets of the same runs: the declared model,
+/// its base-parameter steps, and each effect at its reference value.
+pub struct Sensitivities {
+    /// Prediction of every row at the declared model.
+    pub f0: Vec<f64>,
+    /// Per base parameter: d prediction / d parameter.
+    pub jacobian: Vec<Vec<f64>>,
+    /// Per effect: prediction at the reference value minus f0.
+    pub effect_shift: Vec<Vec<f64>>,
+}
+
+/// Simulate the shared runs for `data` (cached in `sim`).
+pub fn sensitivities(
+    cfg: &DiagnoseConfig,
+    sim: &Simulator,
+    data: &MeasuredData,
+) -> Result<Sensitivities> {
+    let m0 = &cfg.lab.model;
+    let f0 = sim.predict_rows(m0, data);
+    let mut jacobian = vec![];
+    for p in &cfg.parameters {
+        let v = base_get(m0, &p.name)?;
+        let f = sim.predict_rows(&base_set(m0, &p.name, v + p.step)?, data);
+        jacobian.push(f.iter().zip(&f0).map(|(a, b)| (a - b) / p.step).collect());
+    }
+    let mut effect_shift = vec![];
+    for e in &cfg.effects {
+        let f = sim.predict_rows(&apply(m0, e, effect(e)?.reference)?, data);
+        effect_shift.push(f.iter().zip(&f0).map(|(a, b)| a - b).collect());
+    }
+    Ok(Sensitivities {
+        f0,
+        jacobian,
+        effect_shift,
+    })
+}
+
+/// Diagnose `data`: calibrate, score each candidate effect, pick, re-calibrate, report.
+pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> Result<Diagnosis> {
+    cfg.validate()?;
+    let sens = sensitivities(cfg, sim, data)?;
+    let sigma = sigmas(data)?;
+    let n_all = data.rows.len();
+    let usable: Vec<usize> = (0..n_all)
+        .filter(|&i| {
+            sens.f0[i].is_finite()
+                && sens.jacobian.iter().all(|c| c[i].is_finite())
+                && sens.effect_shift.iter().all(|c| c[i].is_finite())
+        })
+        .collect();
+    if usable.len() < cfg.parameters.len() + 2 {
+        return Err(Error::invalid(format!(
+            "only {} usable observations for {} parameters",
+            usable.len(),
+            cfg.parameters.len() + 1
+        )));
+    }
+    let runs = data.runs();
+    let group: Vec<usize> = usable
+        .iter()
+        .map(|&i| runs.binary_search(&data.rows[i].run_key()).unwrap())
+        .collect();
+    let z: Vec<f64> = usable
+        .iter()
+        .map(|&i| (data.rows[i].value - sens.f0[i]) / sigma[i])
+        .collect();
+    let norm = |col: &[f64]| -> Vec<f64> { usable.iter().map(|&i| col[i] / sigma[i]).collect() };
+    let base_cols: Vec<Vec<f64>> = sens.jacobian.iter().map(|c| norm(c)).collect();
+    let m0 = &cfg.lab.model;
+    let mut candidates = vec![];
+    let mut fits = vec![];
+    for (k, name) in std::iter::once("none".to_string())
+        .chain(cfg.effects.iter().cloned())
+        .enumerate()
+    {
+        let spec = effect(&name)?;
+        let mut columns = base_cols.clone();
+        let mut prior: Vec<f64> = cfg.parameters.iter().map(|p| p.prior_sd).collect();
+        let mut bounds: Vec<(f64, f64)> = cfg
+            .parameters
+            .iter()
+            .map(|p| {
+                let v = base_get(m0, &p.name).unwrap();
+                (p.range.0 - v, p.range.1 - v)
+            })
+            .collect();
+        let mut zk = z.clone();
+        let p0 = effects::base_value(&name, m0)?;
+        if k > 0 {
+            let shift = norm(&sens.effect_shift[k - 1]);
+            if spec.switch {
+                zk.iter_mut().zip(&shift).for_each(|(a, s)| *a -= s);
+            } else {
+                // amplitude a: parameter p0 + a (reference - p0), within [0, top of range]
+                columns.push(shift);
+                prior.push(f64::INFINITY);
+                bounds.push((0.0, (spec.range.1 - p0) / (spec.reference - p0)));
+            }
+        }
+        let problem = Problem {
+            z: zk,
+            columns,
+            prior,
+            bounds,
+            group: group.clone(),
+        };
+        let s = problem.solve();
+        let kpar = cfg.parameters.len() + usize::from(k > 0);
+        let mut base_parameters = BTreeMap::new();
+        for (j, p) in cfg.parameters.iter().enumerate() {
+            base_parameters.insert(p.name.clone(), base_get(m0, &p.name)? + s.beta[j]);
+        }
+        let mut effect_parameters = BTreeMap::new();
+        if k > 0 {
+            let v = match spec.switch {
+                true => spec.reference,
+                false => p0 + s.beta[cfg.parameters.len()] * (spec.reference - p0),
+            };
+            effect_parameters.insert(spec.parameter.to_string(), round_if(spec, v));
+        }
+        let b = bic(s.chi2, kpar, usable.len());
+        candidates.push(Candidate {
+            effect: name.clone(),
+            criterion: b,
+            bic: b,
+            aic: aic(s.chi2, kpar),
+            chi2: s.chi2,
+            parameters_fitted: kpar,
+            explained: 0.0,
+            error: rms(&s.residuals),
+            held_out_error: rms(&s.held_out),
+            effect_parameters,
+            base_parameters,
+        });
+        fits.push(s);
+    }
+    let chi2_none = candidates[0].chi2;
+    for c in candidates.iter_mut() {
+        c.explained = if chi2_none > 0.0 {
+            1.0 - c.chi2 / chi2_none
+        } else {
+            0.0
+        };
+    }
+    let best = choose(&candidates, cfg.bic_margin);
+    let model_of = |c: &Candidate| -> Result<LabModel> {
+        let mut m = m0.clone();
+        for (name, v) in &c.base_parameters {
+            m = base_set(&m, name, *v)?;
+        }
+        let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
+        apply(&m, &c.effect, v)
+    };
+    let linear = |s: &fit::Solution| -> Vec<f64> {
+        let mut r = vec![f64::NAN; n_all];
+        for (j, &i) in usable.iter().enumerate() {
+            r[i] = s.residuals[j];
+        }
+        r
+    };
+    let (res_before, res_after, verified) = if cfg.verify {
+        let rb = simulated_residuals(sim, &model_of(&candidates[0])?, data, &sigma);
+        let ra = match best {
+            0 => rb.clone(),
+            _ => simulated_residuals(sim, &model_of(&candidates[best])?, data, &sigma),
+        };
+        (rb, ra, true)
+    } else {
+        (linear(&fits[0]), linear(&fits[best]), false)
+    };
+    let finite = |v: &[f64]| -> Vec<f64> { v.iter().copied().filter(|x| x.is_finite()).collect() };
+    Ok(Diagnosis {
+        effect: candidates[best].effect.clone(),
+        effect_parameters: candidates[best].effect_parameters.clone(),
+        error_before: rms(&finite(&res_before)),
+        error_after: rms(&finite(&res_after)),
+        held_out_error_before: candidates[0].held_out_error,
+        held_out_error_after: candidates[best].held_out_error,
+        base_parameters_before: candidates[0].base_parameters.clone(),
+        base_parameters_after: candidates[best].base_parameters.clone(),
+        candidates,
+        verified,
+        observations: usable.len(),
+        simulations: sim.simulations.load(std::sync::atomic::Ordering::SeqCst),
+        residuals_before: res_before,
+        residuals_after: res_after,
+        failures: sim.failures.lock().unwrap().clone(),
+    })
+}
+
+/// Index of the chosen candidate: the lowest BIC if it beats `none` (index 0) by `margin` and
+/// lowers the held-out error; else `none`.
+pub fn choose(c: &[Candidate], margin: f64) -> usize {
+    let best = (0..c.len())
+        .min_by(|&a, &b| c[a].bic.total_cmp(&c[b].bic))
+        .unwrap_or(0);
+    let wins = c[best].bic < c[0].bic - margin && c[best].held_out_error < c[0].held_out_error;
+    if wins {
+        best
+    } else {
+        0
+    }
+}
+
+/// Whole numbers for integer parameters.
+fn round_if(spec: &EffectSpec, v: f64) -> f64 {
+    if spec.integer {
+        v.round()
+    } else {
+        v
+    }
+}
+
+/// Normalised residuals (data - simulation)/sigma of `model` (NaN where not simulated).
+pub fn simulated_residuals(
+    sim: &Simulator,
+    model: &LabModel,
+    data: &MeasuredData,
+    sigma: &[f64],
+) -> Vec<f64> {
+    let f = sim.predict_rows(model, data);
+    data.rows
+        .iter()
+        .zip(&f)
+        .zip(sigma)
+        .map(|((r, p), s)| (r.value - p) / s)
+        .collect()
+}
