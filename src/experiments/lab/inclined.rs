@@ -45,20 +45,20 @@ impl Default for InclinedConfig {
 }
 
 impl InclinedConfig {
-    /// The sliding test: three bonded seeds on a steel plane, from 10 deg at 10 deg/s.
+    /// The sliding test: three bonded seeds on a steel plane, from 10 deg at 20 deg/s.
     pub fn sliding() -> Self {
         InclinedConfig {
             bonded_seeds: 3,
             surface: "steel".into(),
-            tilt_rate_deg_s: 10.0,
+            tilt_rate_deg_s: 20.0,
             start_angle_deg: 10.0,
             max_angle_deg: 60.0,
-            settle_time: 0.1,
+            settle_time: 0.05,
             threshold: 1.0e-3,
         }
     }
 
-    /// The rolling test: one seed across the slope of a steel plane, from 0 deg at 10 deg/s.
+    /// The rolling test: one seed across the slope of a steel plane, from 0 deg at 20 deg/s.
     pub fn rolling() -> Self {
         InclinedConfig {
             bonded_seeds: 1,

@@ -43,7 +43,7 @@ pub const EFFECTS: &[EffectSpec] = &[
         name: "cohesion",
         parameter: "cohesion_j_m3",
         range: (5.0e3, 2.5e4),
-        reference: 1.5e4,
+        reference: 1.0e4,
         switch: false,
         integer: false,
         doc: "moisture bridges: EDEM linear cohesion k pi delta R* on seed-seed and seed-steel contacts",

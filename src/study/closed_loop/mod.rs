@@ -8,8 +8,7 @@
 //! seed for all). Misfits and sensitivities are normalised by each observation's uncertainty
 //! (the measurement's, combined with the lab's run-to-run scatter); each candidate is fitted by
 //! weighted least squares with a Gaussian prior on the base parameters, scored by BIC (and AIC)
-//! and leave-one-condition-out error. The winner must beat `none` by `bic_margin` and lower the
-//! held-out error. With `verify`, the calibrated models before and after are simulated again
+//! and leave-one-condition-out error. The winner must beat `none` by `bic_margin`. With `verify`, the calibrated models before and after are simulated again
 //! and the errors reported are those of the simulations.
 
 pub mod data;
@@ -283,23 +282,50 @@ pub struct Sensitivities {
     pub effect_shift: Vec<Vec<f64>>,
 }
 
+/// The models a diagnosis simulates whatever the data: the declared model, one per base
+/// parameter step, one per effect at its reference value.
+pub fn shared_models(cfg: &DiagnoseConfig) -> Result<Vec<LabModel>> {
+    let m0 = &cfg.lab.model;
+    let mut out = vec![m0.clone()];
+    for p in &cfg.parameters {
+        out.push(base_set(m0, &p.name, base_get(m0, &p.name)? + p.step)?);
+    }
+    for e in &cfg.effects {
+        out.push(apply(m0, e, effect(e)?.reference)?);
+    }
+    Ok(out)
+}
+
+/// Simulate the shared models on `runs` into the cache of `sim` (all in parallel).
+pub fn warm(cfg: &DiagnoseConfig, sim: &Simulator, runs: &[RunKey]) -> Result<()> {
+    let models = shared_models(cfg)?;
+    let jobs: Vec<(usize, usize)> = (0..models.len())
+        .flat_map(|m| (0..runs.len()).map(move |r| (m, r)))
+        .collect();
+    jobs.par_iter().for_each(|&(m, r)| {
+        sim.predict(&models[m], std::slice::from_ref(&runs[r]));
+    });
+    Ok(())
+}
+
 /// Simulate the shared runs for `data` (cached in `sim`).
 pub fn sensitivities(
     cfg: &DiagnoseConfig,
     sim: &Simulator,
     data: &MeasuredData,
 ) -> Result<Sensitivities> {
-    let m0 = &cfg.lab.model;
-    let f0 = sim.predict_rows(m0, data);
+    warm(cfg, sim, &data.runs())?;
+    let models = shared_models(cfg)?;
+    let f0 = sim.predict_rows(&models[0], data);
+    let np = cfg.parameters.len();
     let mut jacobian = vec![];
-    for p in &cfg.parameters {
-        let v = base_get(m0, &p.name)?;
-        let f = sim.predict_rows(&base_set(m0, &p.name, v + p.step)?, data);
+    for (p, m) in cfg.parameters.iter().zip(&models[1..=np]) {
+        let f = sim.predict_rows(m, data);
         jacobian.push(f.iter().zip(&f0).map(|(a, b)| (a - b) / p.step).collect());
     }
     let mut effect_shift = vec![];
-    for e in &cfg.effects {
-        let f = sim.predict_rows(&apply(m0, e, effect(e)?.reference)?, data);
+    for m in &models[np + 1..] {
+        let f = sim.predict_rows(m, data);
         effect_shift.push(f.iter().zip(&f0).map(|(a, b)| a - b).collect());
     }
     Ok(Sensitivities {
@@ -462,14 +488,14 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     })
 }
 
-/// Index of the chosen candidate: the lowest BIC if it beats `none` (index 0) by `margin` and
-/// lowers the held-out error; else `none`.
+/// Index of the chosen candidate: the lowest BIC if it beats `none` (index 0) by `margin`;
+/// else `none`. (The held-out error is reported beside it, not used to choose: with a handful
+/// of conditions, leaving one out often removes the only run that sees an effect.)
 pub fn choose(c: &[Candidate], margin: f64) -> usize {
     let best = (0..c.len())
         .min_by(|&a, &b| c[a].bic.total_cmp(&c[b].bic))
         .unwrap_or(0);
-    let wins = c[best].bic < c[0].bic - margin && c[best].held_out_error < c[0].held_out_error;
-    if wins {
+    if c[best].bic < c[0].bic - margin {
         best
     } else {
         0

@@ -1,0 +1,84 @@
+//! The virtual lab on cheap sizes: the single-body tests obey their physics, configs
+//! validate, unknown conditions are errors.
+
+use clumpdem::experiments::lab::{Conditions, LabConfig};
+
+fn run(
+    lab: &LabConfig,
+    exp: &str,
+    cond: &[(&str, &str)],
+    model_edit: impl Fn(&mut clumpdem::experiments::lab::LabModel),
+) -> f64 {
+    let c: Conditions = cond
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let mut m = lab.model.clone();
+    model_edit(&mut m);
+    *lab.run(exp, &c, &m).unwrap().values().next().unwrap()
+}
+
+/// The plate slides near atan(mu_s) (Coulomb), a little later for the tilt rate's lag, on
+/// both surfaces, and later for a higher friction.
+#[test]
+fn sliding_angle_follows_coulomb() {
+    let lab = LabConfig::cheap();
+    for (surface, mu) in [("steel", 0.53), ("peanut", 0.43)] {
+        let a = run(&lab, "inclined_sliding", &[("surface", surface)], |_| {});
+        let coulomb = mu_f(mu);
+        assert!(
+            a > coulomb && a < coulomb + 3.0,
+            "{surface}: {a} vs {coulomb}"
+        );
+    }
+    let steep = run(&lab, "inclined_sliding", &[("surface", "steel")], |m| {
+        m.seed_steel.static_friction = 0.7
+    });
+    assert!(steep > mu_f(0.7), "{steep}");
+}
+
+fn mu_f(mu: f64) -> f64 {
+    mu.atan().to_degrees()
+}
+
+/// The seed rolls near atan(mu_r) and later with more rolling friction.
+#[test]
+fn rolling_angle_follows_rolling_friction() {
+    let lab = LabConfig::cheap();
+    let a = run(&lab, "inclined_rolling", &[], |_| {});
+    assert!(a > mu_f(0.12) && a < mu_f(0.12) + 3.0, "{a}");
+    let b = run(&lab, "inclined_rolling", &[], |m| {
+        m.seed_steel.rolling_friction = 0.25
+    });
+    assert!(b > a + 5.0, "{a} -> {b}");
+}
+
+/// The rebound height ratio is near e^2 and falls with the restitution.
+#[test]
+fn drop_rebound_follows_restitution() {
+    let lab = LabConfig::cheap();
+    let a = run(&lab, "drop", &[("drop_height_m", "0.05")], |_| {});
+    assert!((a - 0.485f64.powi(2)).abs() < 0.06, "{a}");
+    let b = run(&lab, "drop", &[("drop_height_m", "0.05")], |m| {
+        m.seed_steel.restitution = 0.8
+    });
+    assert!(b > a + 0.2, "{a} -> {b}");
+}
+
+/// Unknown experiments and conditions are errors naming them and listing the known ones.
+#[test]
+fn unknown_names_are_errors() {
+    let lab = LabConfig::cheap();
+    let c: Conditions = [("bogus_m".to_string(), "1".to_string())].into();
+    let e = lab.run("drop", &c, &lab.model).unwrap_err().to_string();
+    assert!(e.contains("bogus_m") && e.contains("drop_height_m"), "{e}");
+    let e = lab
+        .run("sieve", &Conditions::new(), &lab.model)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sieve") && e.contains("repose"), "{e}");
+    let e = LabConfig::from_toml("[drop]\ndrop_height_m = -1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("drop.drop_height_m"), "{e}");
+}
