@@ -2,7 +2,9 @@
 
 pub mod calibrate;
 pub mod clump;
+pub mod diagnose;
 pub mod doe;
 pub mod impact;
 pub mod repose;
 pub mod sphere_study;
+pub mod synth;

@@ -3,6 +3,7 @@
 pub mod calibrate;
 pub mod campaign;
 pub mod chain;
+pub mod closed_loop;
 pub mod doe;
 pub mod report;
 pub mod sphere_study;
