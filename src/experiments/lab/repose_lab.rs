@@ -29,20 +29,8 @@ impl Default for ReposeLabConfig {
 impl ReposeLabConfig {
     /// 80 seeds into a 50 mm cylinder lifted at 0.2 m/s, no VTK (a few seconds per pile).
     pub fn cheap() -> Self {
-        let mut cfg = ReposeConfig {
-            seeds: 80,
-            vtk_interval: 0.0,
-            ..ReposeConfig::default()
-        };
-        cfg.cylinder.inner_diameter = 0.05;
-        cfg.cylinder.lift_height = 0.08;
-        cfg.cylinder.lift_speed = 0.2;
-        cfg.factory_region = Region::Cylinder {
-            base: [0.0, 0.0, 0.06],
-            radius: 0.015,
-            height: 0.06,
-        };
-        cfg.measure.surface_cell_m = 0.004;
+        let mut cfg = ReposeConfig::quick(80);
+        cfg.clump = ReposeConfig::default().clump;
         cfg.measure.min_fit_points = 6;
         ReposeLabConfig { base: cfg }
     }
