@@ -9,7 +9,7 @@ use std::time::Instant;
 use clumpdem::clump::peanut_model;
 use clumpdem::experiments::repose::{build_world, ReposeConfig};
 use clumpdem::sim;
-use clumpdem::world::factory::{Factory, FactoryConfig};
+use clumpdem::world::factory::Factory;
 use clumpdem::world::World;
 
 fn arg(name: &str, default: usize) -> usize {
@@ -54,14 +54,7 @@ fn settled_bed(seeds: usize, spheres: usize) -> World {
     cfg.seeds = seeds;
     let clump = peanut_model(spheres).expect("clump");
     let (mut w, st, _, _, _) = build_world(&cfg, &clump).unwrap();
-    let fc = FactoryConfig {
-        region: cfg.factory_region.clone(),
-        rate: cfg.factory_rate,
-        total: seeds,
-        velocity: cfg.factory_velocity,
-        start: 0.0,
-        attempts: 20,
-    };
+    let fc = cfg.factory_config();
     let mut f = [Factory::new(fc, st, 1).unwrap()];
     let t0 = Instant::now();
     while !(f[0].done() && w.kinetic_energy() / (w.seed_count() as f64) < 1e-9) && w.time < 2.0 {

@@ -33,7 +33,7 @@ use clumpdem::experiments::repose::{build_world, pile_spheres, ReposeConfig};
 use clumpdem::material::AttractiveForce;
 use clumpdem::measure::{measure_pile, MeasureConfig, PileSphere};
 use clumpdem::sim;
-use clumpdem::world::factory::{Factory, FactoryConfig};
+use clumpdem::world::factory::Factory;
 use clumpdem::world::Motion;
 use serde_json::json;
 
@@ -315,14 +315,7 @@ fn cmd_run(o: &Opts) -> Result<()> {
     let (mut w, st, cyl, dt, _stable) = build_world(&cfg, &clump)?;
     let n_lift = (t_lift / dt).round() as u64;
     let n_total = (t_end / dt).round() as u64;
-    let fc = FactoryConfig {
-        region: cfg.factory_region.clone(),
-        rate: cfg.factory_rate,
-        total: cfg.seeds,
-        velocity: cfg.factory_velocity,
-        start: 0.0,
-        attempts: 20,
-    };
+    let fc = cfg.factory_config();
     let mut factories = [Factory::new(fc, st, cfg.seed)?];
     let mut bed = json!(null);
     let mut ke_at_lift = f64::NAN;

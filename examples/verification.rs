@@ -3,7 +3,7 @@
 //!
 //! `cargo run --release --example verification`
 
-use clumpdem::experiments::impact::{run_impact, ImpactConfig, Target};
+use clumpdem::experiments::impact::{run_impact, ImpactConfig};
 
 fn row(name: &str, q: &str, got: f64, want: f64) {
     println!(
@@ -17,25 +17,12 @@ fn main() -> anyhow::Result<()> {
     let cases = [
         (
             "1: glass spheres, 10 m/s",
-            ImpactConfig {
-                radius: 0.010,
-                density: 2800.0,
-                youngs: 4.8e10,
-                poisson: 0.20,
-                speed: 10.0,
-                target: Target::Sphere,
-                ..ImpactConfig::default()
-            },
+            ImpactConfig::chung_ooi_glass_spheres(),
         ),
         ("2: alumina on rigid wall, 0.2 m/s", ImpactConfig::default()),
         (
             "2: cast iron on rigid wall, 0.2 m/s",
-            ImpactConfig {
-                youngs: 1.0e11,
-                poisson: 0.25,
-                density: 7000.0,
-                ..ImpactConfig::default()
-            },
+            ImpactConfig::chung_ooi_cast_iron(),
         ),
     ];
     for (name, cfg) in &cases {

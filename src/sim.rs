@@ -8,8 +8,9 @@ use crate::error::{Error, Result};
 use crate::integrate;
 use crate::material::PairCoefficients;
 use crate::world::factory::Factory;
+use crate::world::walls::WallState;
 use crate::world::World;
-use crate::world::{Bodies, SeedType, Wall, WallPose};
+use crate::world::{Bodies, SeedType, Wall};
 use crate::Vec3;
 
 /// What one step saw.
@@ -101,6 +102,12 @@ fn half_kick(world: &mut World) {
 /// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     use rayon::prelude::*;
+    let walls_now: Vec<WallState> = world
+        .walls
+        .iter()
+        .zip(&world.wall_pose)
+        .map(|(w, pose)| WallState::of(w, pose, world.time))
+        .collect();
     let ctx = Ctx {
         bodies: &world.bodies,
         centers: &world.sphere_centers,
@@ -108,10 +115,9 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         types: &world.seed_types,
         coeffs: &world.coeffs,
         walls: &world.walls,
-        poses: &world.wall_pose,
+        walls_now: &walls_now,
         rolling: world.options.rolling,
         dt: world.dt,
-        time: world.time,
         frac: world.options.max_overlap_fraction,
     };
     world
@@ -148,10 +154,9 @@ struct Ctx<'a> {
     types: &'a [SeedType],
     coeffs: &'a [PairCoefficients],
     walls: &'a [Wall],
-    poses: &'a [WallPose],
+    walls_now: &'a [WallState],
     rolling: RollingOptions,
     dt: f64,
-    time: f64,
     frac: f64,
 }
 
@@ -233,8 +238,8 @@ fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
         let r = c.radii[p.sphere as usize];
         let x = b.pos[i] + b.rot[i] * c.centers[p.sphere as usize];
         let wall = &c.walls[p.wall as usize];
-        let pose = &c.poses[p.wall as usize];
-        let hit = match wall.hit(pose, &x, r, 0.0) {
+        let now = &c.walls_now[p.wall as usize];
+        let hit = match wall.hit_at(now, &x, r, 0.0) {
             Some(h) if h.gap < 0.0 => h,
             _ => {
                 p.shear = Vec3::zeros();
@@ -246,7 +251,7 @@ fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
         let n = hit.normal;
         let cp = x - n * (r - 0.5 * delta);
         let arm_a = cp - b.pos[i];
-        let v_rel = b.vel[i] + b.omega[i].cross(&arm_a) - wall.velocity_at(pose, &cp, c.time);
+        let v_rel = b.vel[i] + b.omega[i].cross(&arm_a) - now.velocity_at(&cp);
         let input = ContactInput {
             n,
             delta,
@@ -254,7 +259,7 @@ fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
             m_eff: b.mass[i],
             v_rel,
             w_a: b.omega[i],
-            w_b: wall.motion.angular_velocity(c.time),
+            w_b: now.angular_velocity,
             arm_a,
             arm_b: Vec3::zeros(),
             inertia_a: c.types[b.seed_type[i] as usize].min_inertia,
@@ -272,8 +277,8 @@ fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
         );
         // the wall's share: reaction force at the contact point, and the opposite of the
         // torque the law applies about a's centre beyond the force's lever
-        out.torque_b =
-            -((cp - pose.pivot_now()).cross(&out.force) + out.torque_a - arm_a.cross(&out.force));
+        out.torque_b = -((cp - now.pose.pivot_now()).cross(&out.force) + out.torque_a
+            - arm_a.cross(&out.force));
         add(&mut t, &out, delta);
         if delta > c.frac * r && t.worst.is_none() {
             t.worst = Some((p.body, delta, r));

@@ -38,15 +38,7 @@ fn assert_hertz(cfg: &ImpactConfig, tol: f64) {
 /// Chung & Ooi test 1: two identical glass spheres, elastic normal impact (1 %).
 #[test]
 fn test1_sphere_sphere_elastic() {
-    let cfg = ImpactConfig {
-        radius: 0.010,
-        density: 2800.0,
-        youngs: 4.8e10,
-        poisson: 0.20,
-        speed: 10.0,
-        target: Target::Sphere,
-        ..ImpactConfig::default()
-    };
+    let cfg = ImpactConfig::chung_ooi_glass_spheres();
     assert_hertz(&cfg, 0.01);
 }
 
@@ -55,12 +47,7 @@ fn test1_sphere_sphere_elastic() {
 fn test2_sphere_wall_elastic() {
     let alumina = ImpactConfig::default();
     assert_hertz(&alumina, 0.01);
-    let cast_iron = ImpactConfig {
-        youngs: 1.0e11,
-        poisson: 0.25,
-        density: 7000.0,
-        ..ImpactConfig::default()
-    };
+    let cast_iron = ImpactConfig::chung_ooi_cast_iron();
     assert_hertz(&cast_iron, 0.01);
 }
 

@@ -120,6 +120,29 @@ pub fn hertz_impact(m_eff: f64, r_eff: f64, youngs_eff: f64, speed: f64) -> Hert
 }
 
 impl ImpactConfig {
+    /// Chung & Ooi (2011) test 1: two glass spheres (E 48 GPa, nu 0.2, 2800 kg/m^3, R 10 mm) at 10 m/s.
+    pub fn chung_ooi_glass_spheres() -> Self {
+        ImpactConfig {
+            radius: 0.010,
+            density: 2800.0,
+            youngs: 4.8e10,
+            poisson: 0.20,
+            speed: 10.0,
+            target: Target::Sphere,
+            ..ImpactConfig::default()
+        }
+    }
+
+    /// Chung & Ooi (2011) test 2, cast iron (E 100 GPa, nu 0.25, 7000 kg/m^3) on a rigid wall.
+    pub fn chung_ooi_cast_iron() -> Self {
+        ImpactConfig {
+            youngs: 1.0e11,
+            poisson: 0.25,
+            density: 7000.0,
+            ..ImpactConfig::default()
+        }
+    }
+
     /// Check the fields; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
         check_positive("radius", self.radius)?;

@@ -170,6 +170,18 @@ impl ReposeConfig {
         cfg
     }
 
+    /// The particle factory of the test: `seeds` seeds into `factory_region` at `factory_rate`.
+    pub fn factory_config(&self) -> FactoryConfig {
+        FactoryConfig {
+            region: self.factory_region.clone(),
+            rate: self.factory_rate,
+            total: self.seeds,
+            velocity: self.factory_velocity,
+            start: 0.0,
+            attempts: 20,
+        }
+    }
+
     /// Read a TOML config (unknown fields are errors).
     pub fn from_toml(text: &str) -> Result<Self> {
         let c: ReposeConfig =
@@ -409,14 +421,7 @@ pub fn run_repose_mixed(
     let start = Instant::now();
     let (mut w, types, cyl, dt, stable) = build_world_mixed(cfg, clumps)?;
     let clump = &clumps[0];
-    let fc = FactoryConfig {
-        region: cfg.factory_region.clone(),
-        rate: cfg.factory_rate,
-        total: cfg.seeds,
-        velocity: cfg.factory_velocity,
-        start: 0.0,
-        attempts: 20,
-    };
+    let fc = cfg.factory_config();
     let mut factories = [Factory::with_types(fc, &types, cfg.seed)?];
     let mut vtk = match out_dir {
         Some(d) if cfg.vtk_interval > 0.0 => Some(VtkWriter::new(&d.join("vtk"))?),

@@ -133,14 +133,11 @@ impl CampaignOutcome {
 
 /// Mean, sample standard deviation (0 for one value) and count.
 pub fn mean_sd(v: &[f64]) -> (f64, f64, usize) {
-    let n = v.len();
-    let m = v.iter().sum::<f64>() / n as f64;
-    let var = if n > 1 {
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64
-    } else {
-        0.0
-    };
-    (m, var.sqrt(), n)
+    if v.is_empty() {
+        return (f64::NAN, 0.0, 0);
+    }
+    let (m, sd) = crate::measure::fit::mean_sd(v);
+    (m, sd, v.len())
 }
 
 /// SplitMix64 finaliser (Steele, Lea & Flood 2014).

@@ -85,6 +85,36 @@ pub struct Wall {
     pub motion: Motion,
 }
 
+/// A wall's pose and motion in one step, evaluated once per step rather than per contact.
+#[derive(Clone, Copy, Debug)]
+pub struct WallState {
+    /// Whether the wall never moves (its pose is the identity).
+    pub fixed: bool,
+    /// The pose.
+    pub pose: WallPose,
+    /// Translation velocity (m/s).
+    pub velocity: Vec3,
+    /// Angular velocity (rad/s).
+    pub angular_velocity: Vec3,
+}
+
+impl WallState {
+    /// The state of `wall` at `pose`, time `t`.
+    pub fn of(wall: &Wall, pose: &WallPose, t: f64) -> Self {
+        WallState {
+            fixed: wall.motion.is_fixed(),
+            pose: *pose,
+            velocity: wall.motion.velocity(t),
+            angular_velocity: wall.motion.angular_velocity(t),
+        }
+    }
+
+    /// Velocity of the wall's material point at world position `p`.
+    pub fn velocity_at(&self, p: &Vec3) -> Vec3 {
+        self.velocity + self.angular_velocity.cross(&(p - self.pose.pivot_now()))
+    }
+}
+
 /// The nearest wall point to a sphere.
 #[derive(Clone, Copy, Debug)]
 pub struct WallHit {
@@ -273,24 +303,21 @@ impl WallShape {
 impl Wall {
     /// Nearest point of the wall at `pose` to a world sphere, when the gap is below `reach`.
     pub fn hit(&self, pose: &WallPose, x: &Vec3, r: f64, reach: f64) -> Option<WallHit> {
-        if self.motion.is_fixed() {
+        self.hit_at(&WallState::of(self, pose, 0.0), x, r, reach)
+    }
+
+    /// `hit` with the wall's state for this step already evaluated (the contact loop's form).
+    pub fn hit_at(&self, state: &WallState, x: &Vec3, r: f64, reach: f64) -> Option<WallHit> {
+        if state.fixed {
             return self.shape.hit_initial(x, r, reach);
         }
+        let pose = &state.pose;
         let x0 = pose.to_initial(x);
         self.shape.hit_initial(&x0, r, reach).map(|h| WallHit {
             normal: pose.rotate(&h.normal),
             gap: h.gap,
             point: pose.to_world(&h.point),
         })
-    }
-
-    /// Velocity of the wall's material point at world position `p`, time `t`.
-    pub fn velocity_at(&self, pose: &WallPose, p: &Vec3, t: f64) -> Vec3 {
-        self.motion.velocity(t)
-            + self
-                .motion
-                .angular_velocity(t)
-                .cross(&(p - pose.pivot_now()))
     }
 }
 
