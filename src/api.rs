@@ -696,12 +696,10 @@ impl Simulation {
     pub fn contacts(&self) -> impl Iterator<Item = Contact> + '_ {
         let w = &self.world;
         let b = &w.bodies;
-        let seeds = w
-            .pairs
-            .iter()
-            .flat_map(|b| b.pairs.iter())
-            .filter_map(move |p| {
-                let (a, c) = (p.a as usize, p.b as usize);
+        let seeds = w.pairs.iter().flat_map(move |blk| {
+            let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
+            let youngs = w.coeffs[blk.coeff as usize].youngs_eff;
+            blk.pairs.iter().filter_map(move |p| {
                 let (ra, rb) = (w.sphere_radii[p.sa as usize], w.sphere_radii[p.sb as usize]);
                 let xa = b.pos[a] + b.rot[a] * w.sphere_centers[p.sa as usize];
                 let xb = b.pos[c] + b.rot[c] * w.sphere_centers[p.sb as usize];
@@ -716,37 +714,28 @@ impl Simulation {
                         point: xa - n * (ra - 0.5 * overlap),
                         normal: n,
                         overlap,
-                        normal_force: hertz_normal_force(
-                            w.coeffs[p.coeff as usize].youngs_eff,
-                            reduced(ra, rb),
-                            overlap,
-                        ),
+                        normal_force: hertz_normal_force(youngs, reduced(ra, rb), overlap),
                     }
                 })
-            });
-        let walls = w
-            .wall_pairs
-            .iter()
-            .flat_map(|b| b.pairs.iter())
-            .filter_map(move |p| {
-                let i = p.body as usize;
+            })
+        });
+        let walls = w.wall_pairs.iter().flat_map(move |blk| {
+            let (wi, i) = (blk.key.0 as usize, blk.key.1 as usize);
+            let youngs = w.coeffs[blk.coeff as usize].youngs_eff;
+            blk.pairs.iter().filter_map(move |p| {
                 let r = w.sphere_radii[p.sphere as usize];
                 let x = b.pos[i] + b.rot[i] * w.sphere_centers[p.sphere as usize];
-                let wall = &w.walls[p.wall as usize];
-                let hit = wall.hit(&w.wall_pose[p.wall as usize], &x, r, 0.0)?;
+                let hit = w.walls[wi].hit(&w.wall_pose[wi], &x, r, 0.0)?;
                 (hit.gap < 0.0).then(|| Contact {
                     seed: i,
-                    partner: Partner::Part(PartId(p.wall as usize)),
+                    partner: Partner::Part(PartId(wi)),
                     point: hit.point,
                     normal: hit.normal,
                     overlap: -hit.gap,
-                    normal_force: hertz_normal_force(
-                        w.coeffs[p.coeff as usize].youngs_eff,
-                        r,
-                        -hit.gap,
-                    ),
+                    normal_force: hertz_normal_force(youngs, r, -hit.gap),
                 })
-            });
+            })
+        });
         seeds.chain(walls)
     }
 

@@ -3,7 +3,7 @@
 //! the blow-up checks.
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
-use crate::contact::neighbours::{BlockTotal, SpherePair, WallPair};
+use crate::contact::neighbours::{BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair};
 use crate::error::{Error, Result};
 use crate::integrate;
 use crate::material::PairCoefficients;
@@ -124,12 +124,12 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         .pairs
         .par_iter_mut()
         .with_min_len(8)
-        .for_each(|blk| blk.total = seed_block(&ctx, &mut blk.pairs));
+        .for_each(|blk| blk.total = seed_block(&ctx, blk));
     world
         .wall_pairs
         .par_iter_mut()
         .with_min_len(8)
-        .for_each(|blk| blk.total = wall_block(&ctx, &mut blk.pairs));
+        .for_each(|blk| blk.total = wall_block(&ctx, blk));
     let stats = gather(world);
     let seed_worst = world.pairs.iter().find_map(|b| b.total.worst);
     let worst = seed_worst.or_else(|| world.wall_pairs.iter().find_map(|b| b.total.worst));
@@ -174,26 +174,35 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
     t.max_normal_force = t.max_normal_force.max(out.normal_force);
 }
 
-/// The sphere pairs of one body pair (a < b), summed.
-fn seed_block(c: &Ctx, pairs: &mut [SpherePair]) -> BlockTotal {
+/// The sphere pairs of one body pair (a < b), summed. Each listed pair is first tested in a's
+/// frame (one rotation per pair); only touching pairs go on to the contact law.
+fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     let mut t = BlockTotal::default();
     let b = c.bodies;
-    for p in pairs.iter_mut() {
-        let (a, bb) = (p.a as usize, p.b as usize);
+    let (a, bb) = (blk.key.0 as usize, blk.key.1 as usize);
+    let ra_t = b.rot[a].transpose();
+    let rel = ra_t * b.rot[bb];
+    let shift = ra_t * (b.pos[bb] - b.pos[a]);
+    let coeffs = &c.coeffs[blk.coeff as usize];
+    let m_eff = reduced(b.mass[a], b.mass[bb]);
+    let (inertia_a, inertia_b) = (
+        c.types[b.seed_type[a] as usize].min_inertia,
+        c.types[b.seed_type[bb] as usize].min_inertia,
+    );
+    let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
+    for (k, p) in blk.pairs.iter().enumerate() {
         let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
-        let xa = b.pos[a] + b.rot[a] * c.centers[p.sa as usize];
-        let xb = b.pos[bb] + b.rot[bb] * c.centers[p.sb as usize];
-        let d = xa - xb;
-        let dist2 = d.norm_squared();
+        let (ca, cb) = (c.centers[p.sa as usize], c.centers[p.sb as usize]);
+        let d_local = ca - (rel * cb + shift);
+        let dist2 = d_local.norm_squared();
         let rsum = ra + rb;
         if dist2 >= rsum * rsum {
-            p.shear = Vec3::zeros();
-            p.roll = Vec3::zeros();
             continue;
         }
         let dist = dist2.sqrt();
-        let n = d / dist;
+        let n = b.rot[a] * (d_local / dist);
         let delta = rsum - dist;
+        let xa = b.pos[a] + b.rot[a] * ca;
         let cp = xa - n * (ra - 0.5 * delta);
         let (arm_a, arm_b) = (cp - b.pos[a], cp - b.pos[bb]);
         let v_rel = (b.vel[a] + b.omega[a].cross(&arm_a)) - (b.vel[bb] + b.omega[bb].cross(&arm_b));
@@ -201,51 +210,47 @@ fn seed_block(c: &Ctx, pairs: &mut [SpherePair]) -> BlockTotal {
             n,
             delta,
             r_eff: reduced(ra, rb),
-            m_eff: reduced(b.mass[a], b.mass[bb]),
+            m_eff,
             v_rel,
             w_a: b.omega[a],
             w_b: b.omega[bb],
             arm_a,
             arm_b,
-            inertia_a: c.types[b.seed_type[a] as usize].min_inertia,
-            inertia_b: c.types[b.seed_type[bb] as usize].min_inertia,
+            inertia_a,
+            inertia_b,
             mass_a: b.mass[a],
             mass_b: b.mass[bb],
             dt: c.dt,
         };
-        let out = contact_force(
-            &c.coeffs[p.coeff as usize],
-            &c.rolling,
-            &input,
-            &mut p.shear,
-            &mut p.roll,
-        );
+        let mut h = hist.take(k as u32);
+        let out = contact_force(coeffs, &c.rolling, &input, &mut h.shear, &mut h.roll);
+        hist.keep(k as u32, h);
         add(&mut t, &out, delta);
         if delta > c.frac * ra.min(rb) && t.worst.is_none() {
-            t.worst = Some((p.a, delta, ra.min(rb)));
+            t.worst = Some((blk.key.0, delta, ra.min(rb)));
         }
     }
+    std::mem::swap(&mut blk.history, &mut blk.next_history);
     t
 }
 
 /// The sphere-wall pairs of one (wall, body), summed; `torque_b` is the torque on the wall
 /// about its current pivot.
-fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
+fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
     let mut t = BlockTotal::default();
     let b = c.bodies;
-    for p in pairs.iter_mut() {
-        let i = p.body as usize;
+    let (w, i) = (blk.key.0 as usize, blk.key.1 as usize);
+    let wall = &c.walls[w];
+    let now = &c.walls_now[w];
+    let coeffs = &c.coeffs[blk.coeff as usize];
+    let inertia_a = c.types[b.seed_type[i] as usize].min_inertia;
+    let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
+    for (k, p) in blk.pairs.iter().enumerate() {
         let r = c.radii[p.sphere as usize];
         let x = b.pos[i] + b.rot[i] * c.centers[p.sphere as usize];
-        let wall = &c.walls[p.wall as usize];
-        let now = &c.walls_now[p.wall as usize];
         let hit = match wall.hit_at(now, &x, r, 0.0) {
             Some(h) if h.gap < 0.0 => h,
-            _ => {
-                p.shear = Vec3::zeros();
-                p.roll = Vec3::zeros();
-                continue;
-            }
+            _ => continue,
         };
         let delta = -hit.gap;
         let n = hit.normal;
@@ -262,28 +267,25 @@ fn wall_block(c: &Ctx, pairs: &mut [WallPair]) -> BlockTotal {
             w_b: now.angular_velocity,
             arm_a,
             arm_b: Vec3::zeros(),
-            inertia_a: c.types[b.seed_type[i] as usize].min_inertia,
+            inertia_a,
             inertia_b: f64::INFINITY,
             mass_a: b.mass[i],
             mass_b: f64::INFINITY,
             dt: c.dt,
         };
-        let mut out = contact_force(
-            &c.coeffs[p.coeff as usize],
-            &c.rolling,
-            &input,
-            &mut p.shear,
-            &mut p.roll,
-        );
+        let mut h: History = hist.take(k as u32);
+        let mut out = contact_force(coeffs, &c.rolling, &input, &mut h.shear, &mut h.roll);
+        hist.keep(k as u32, h);
         // the wall's share: reaction force at the contact point, and the opposite of the
         // torque the law applies about a's centre beyond the force's lever
         out.torque_b = -((cp - now.pose.pivot_now()).cross(&out.force) + out.torque_a
             - arm_a.cross(&out.force));
         add(&mut t, &out, delta);
         if delta > c.frac * r && t.worst.is_none() {
-            t.worst = Some((p.body, delta, r));
+            t.worst = Some((blk.key.1, delta, r));
         }
     }
+    std::mem::swap(&mut blk.history, &mut blk.next_history);
     t
 }
 

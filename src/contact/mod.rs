@@ -2,3 +2,4 @@
 
 pub mod law;
 pub mod neighbours;
+pub mod tree;

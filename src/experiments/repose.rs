@@ -461,6 +461,8 @@ pub fn run_repose_mixed(
                 wall_contacts: last.wall_contacts,
                 max_overlap_m: last.max_overlap,
                 seeds: w.seed_count(),
+                listed_pairs: w.listed_pairs(),
+                blocks_built: w.blocks_built,
             })?;
         }
         let calm = ke < cfg.settle.kinetic_energy_per_seed;

@@ -3,6 +3,7 @@
 //! the integrator work on, the walls and the contact lists.
 
 pub mod factory;
+mod lists;
 pub mod motion;
 pub mod stl;
 pub mod walls;
@@ -22,10 +23,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
-use crate::contact::neighbours::{
-    carry_history, merge_blocks, sphere_pairs_within, BodyView, ClumpGrid, ContactHistory,
-    Incidence, PairBlock, SpherePair, WallPair,
-};
+use crate::contact::tree::SphereTree;
+use crate::contact::neighbours::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
@@ -63,6 +62,9 @@ impl Default for ContactOptions {
     }
 }
 
+/// Default broad-phase margin, in skins.
+pub const DEFAULT_MARGIN_SKINS: f64 = 2.0;
+
 /// A kind of seed: its clump and material, with the flat tables the contact loop uses.
 #[derive(Clone, Debug)]
 pub struct SeedType {
@@ -76,8 +78,8 @@ pub struct SeedType {
     pub first_sphere: usize,
     /// Number of surface spheres.
     pub sphere_count: usize,
-    /// Grid of the surface spheres in the body frame.
-    pub grid: ClumpGrid,
+    /// Bounding-sphere tree of the surface spheres in the body frame.
+    pub tree: SphereTree,
     /// Bounding radius about the centre of mass (m).
     pub bounding_radius: f64,
     /// Smallest principal inertia (kg m^2).
@@ -119,10 +121,16 @@ pub struct Bodies {
     pub inertia: Vec<Vec3>,
     /// False once a body has been removed (left the domain).
     pub alive: Vec<bool>,
-    /// Position at the last neighbour-list rebuild.
+    /// Position at the last broad-phase (Rapier) sync.
     pub ref_pos: Vec<Vec3>,
-    /// Orientation at the last rebuild.
+    /// Orientation at the last broad-phase sync.
     pub ref_q: Vec<UnitQuaternion<f64>>,
+    /// Accumulated path (m): a bound of how far any sphere of the body has moved since it was added.
+    pub path: Vec<f64>,
+    /// Position when the path was last advanced.
+    pub last_pos: Vec<Vec3>,
+    /// Orientation when the path was last advanced.
+    pub last_q: Vec<UnitQuaternion<f64>>,
     /// The Rapier rigid body.
     pub handle: Vec<RigidBodyHandle>,
     /// The Rapier compound collider.
@@ -155,8 +163,10 @@ pub struct World {
     pub gravity: Vec3,
     /// Time step (s).
     pub dt: f64,
-    /// Verlet skin (m): pairs closer than this are listed; rebuild when any sphere may have moved half of it.
+    /// Verlet skin (m): sphere pairs closer than this are listed (see `lists` for when a list is rebuilt).
     pub skin: f64,
+    /// Broad-phase margin (m): a seed is re-synchronised with Rapier when it may have moved this far.
+    margin: f64,
     /// Force-law options.
     pub options: ContactOptions,
     /// Materials.
@@ -173,8 +183,10 @@ pub struct World {
     pub bodies: Bodies,
     /// Walls.
     pub walls: Vec<Wall>,
-    /// Wall poses at the last rebuild.
+    /// Wall poses at the last rebuild of their blocks.
     wall_ref: Vec<WallPose>,
+    /// Wall poses at the last broad-phase sync.
+    wall_sync: Vec<WallPose>,
     /// Current wall poses.
     pub wall_pose: Vec<WallPose>,
     /// Force the seeds exert on each wall in the last step (N).
@@ -194,14 +206,25 @@ pub struct World {
     pub time: f64,
     /// Steps taken.
     pub steps: u64,
-    /// Neighbour-list rebuilds so far.
+    /// Steps whose list update changed a block.
     pub rebuilds: u64,
+    /// Blocks (body pairs or wall-body pairs) searched so far.
+    pub blocks_built: u64,
+    /// Validity records of the seed-pair blocks, one per candidate pair (sorted by key).
+    watch: Vec<lists::Watch>,
+    /// Validity records of the wall blocks (sorted by key).
+    wall_watch: Vec<lists::Watch>,
+    /// Candidate seed pairs after the last broad-phase update (sorted).
+    seed_keys: Vec<(u32, u32)>,
+    /// Candidate (wall, seed) pairs after the last broad-phase update (sorted).
+    wall_keys: Vec<(u32, u32)>,
     /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
     pub rebuild_every_step: bool,
     pub(crate) lists_valid: bool,
-    /// Bodies added since the last rebuild (their lists are built at the next update).
+    /// Bodies added since the last update (synced and searched at the next one).
     fresh: Vec<bool>,
-    removed_since_rebuild: bool,
+    /// A seed was removed: the broad phase must be updated.
+    sync_needed: bool,
 }
 
 fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
@@ -235,14 +258,13 @@ impl World {
         )?;
         let mut params = IntegrationParameters::default();
         // Broad-phase change-detection margin is 0.04 * length_unit: keep it a fraction of the skin.
+        // The prediction distance is set from the margin at every sync (`lists`).
         params.length_unit = skin;
-        // AABBs loosened by 3/4 skin each: pairs within 1.5 skin, so that the AABBs of bodies
-        // that moved less than skin/4 since their last sync still report every pair within a skin.
-        params.normalized_prediction_distance = 1.5;
         Ok(World {
             gravity: Vec3::new(0.0, 0.0, -9.81),
             dt,
             skin,
+            margin: DEFAULT_MARGIN_SKINS * skin,
             options,
             materials: vec![],
             interactions: vec![],
@@ -253,6 +275,7 @@ impl World {
             bodies: Bodies::default(),
             walls: vec![],
             wall_ref: vec![],
+            wall_sync: vec![],
             wall_pose: vec![],
             wall_force: vec![],
             wall_torque: vec![],
@@ -274,10 +297,15 @@ impl World {
             time: 0.0,
             steps: 0,
             rebuilds: 0,
+            blocks_built: 0,
+            watch: vec![],
+            wall_watch: vec![],
+            seed_keys: vec![],
+            wall_keys: vec![],
             rebuild_every_step: false,
             lists_valid: false,
             fresh: vec![],
-            removed_since_rebuild: false,
+            sync_needed: false,
         })
     }
 
@@ -397,7 +425,7 @@ impl World {
             material: mi,
             first_sphere: self.sphere_centers.len(),
             sphere_count: centers.len(),
-            grid: ClumpGrid::new(&centers, &radii),
+            tree: SphereTree::new(&centers, &radii),
             bounding_radius: clump.bounding_radius(),
             half_extents: Vec3::from(clump.half_extents()),
             min_inertia: clump
@@ -446,6 +474,7 @@ impl World {
             motion,
         });
         self.wall_ref.push(p);
+        self.wall_sync.push(p);
         self.wall_pose.push(p);
         self.wall_force.push(Vec3::zeros());
         self.wall_torque.push(Vec3::zeros());
@@ -512,6 +541,9 @@ impl World {
         b.alive.push(true);
         b.ref_pos.push(pos);
         b.ref_q.push(q);
+        b.path.push(0.0);
+        b.last_pos.push(pos);
+        b.last_q.push(q);
         b.handle.push(handle);
         b.collider.push(collider);
         self.fresh.resize(id + 1, false);
@@ -536,7 +568,7 @@ impl World {
             &mut Default::default(),
             true,
         );
-        self.removed_since_rebuild = true;
+        self.sync_needed = true;
     }
 
     /// Number of seeds still in the world.
@@ -589,9 +621,8 @@ impl World {
             rot,
             centers: &self.sphere_centers[r.clone()],
             radii: &self.sphere_radii[r],
-            grid: &t.grid,
+            tree: &t.tree,
             bounding_radius: t.bounding_radius,
-            half_extents: t.half_extents,
         }
     }
 
@@ -604,282 +635,10 @@ impl World {
         )
     }
 
-    /// Largest distance any sphere of body `i` may have moved since its list was built (m).
-    fn body_displacement(&self, i: usize) -> f64 {
-        let b = &self.bodies;
-        let t = &self.seed_types[b.seed_type[i] as usize];
-        (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius
-    }
-
-    /// Largest distance any point of wall `w` may have moved since its list was built (m).
-    fn wall_displacement(&self, w: usize) -> f64 {
-        let wall = &self.walls[w];
-        if wall.motion.is_fixed() {
-            return 0.0;
-        }
-        let (a, b) = (&self.wall_ref[w], &self.wall_pose[w]);
-        (a.displacement - b.displacement).norm()
-            + a.rotation.angle_to(&b.rotation) * wall.shape.extent_about(&a.pivot)
-    }
-
-    /// Keep the contact lists valid: rebuild the lists of every body or wall that may have moved
-    /// more than a quarter of the skin since its list was built (pairs of two such movers stay
-    /// within 3/4 of the skin, pairs with one within 3/4, so nothing closer than the skin is
-    /// missed). Returns whether anything was rebuilt.
-    pub fn update_lists(&mut self) -> bool {
-        let n = self.bodies.pos.len();
-        if !self.lists_valid || self.rebuild_every_step {
-            self.rebuild_lists();
-            return true;
-        }
-        let quarter = 0.25 * self.skin;
-        let mut dirty = std::mem::take(&mut self.fresh);
-        dirty.resize(n, false);
-        let mut any = false;
-        for i in 0..n {
-            if self.bodies.alive[i] && (dirty[i] || self.body_displacement(i) > quarter) {
-                dirty[i] = true;
-                any = true;
-            }
-        }
-        let moved: Vec<bool> = (0..self.walls.len())
-            .map(|w| self.wall_displacement(w) > quarter)
-            .collect();
-        any |= moved.iter().any(|m| *m) || self.removed_since_rebuild;
-        if any {
-            self.rebuild(&dirty, &moved);
-        }
-        self.fresh = vec![false; n];
-        any
-    }
-
-    /// Rebuild every list from scratch.
-    pub fn rebuild_lists(&mut self) {
-        let n = self.bodies.pos.len();
-        let dirty = self.bodies.alive.clone();
-        let moved = vec![true; self.walls.len()];
-        self.rebuild(&dirty, &moved);
-        self.fresh = vec![false; n];
-        self.lists_valid = true;
-    }
-
-    /// Rebuild the lists of `dirty` bodies and `moved` walls (Rapier broad phase -> candidate
-    /// body pairs -> sphere pairs within the skin), keep the rest, carry the contact history.
-    fn rebuild(&mut self, dirty: &[bool], moved: &[bool]) {
-        use rayon::prelude::*;
-        self.sync_rapier(dirty);
-        let alive = &self.bodies.alive;
-        let owner = |c: u32| self.rapier.owners[c as usize];
-        let mut seed_jobs = Vec::new();
-        let mut mesh_jobs = Vec::new();
-        for &(c1, c2) in &self.rapier.candidates {
-            match (owner(c1), owner(c2)) {
-                (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => {
-                    let (a, b) = (a.min(b), a.max(b));
-                    if dirty[a as usize] || dirty[b as usize] {
-                        seed_jobs.push((a, b));
-                    }
-                }
-                (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
-                | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => {
-                    if dirty[s as usize] || moved[w as usize] {
-                        mesh_jobs.push((w, s));
-                    }
-                }
-                _ => {}
-            }
-        }
-        for w in 0..self.walls.len() {
-            if matches!(self.walls[w].shape, WallShape::Mesh(_)) {
-                continue;
-            }
-            for i in 0..dirty.len() {
-                if alive[i] && (dirty[i] || moved[w]) {
-                    mesh_jobs.push((w as u32, i as u32));
-                }
-            }
-        }
-        seed_jobs.sort_unstable();
-        mesh_jobs.sort_unstable();
-        let fresh: Vec<PairBlock<SpherePair>> = seed_jobs
-            .par_iter()
-            .filter_map(|&(a, b)| {
-                let mut pairs = self.seed_pairs_of(a, b);
-                pairs.sort_unstable_by_key(|p| p.key());
-                block_with_history(&self.pairs, (a, b), pairs, |p| p.key())
-            })
-            .collect();
-        let fresh_walls: Vec<PairBlock<WallPair>> = mesh_jobs
-            .par_iter()
-            .filter_map(|&(w, i)| {
-                let pairs = self.wall_pairs_of(w as usize, i as usize);
-                block_with_history(&self.wall_pairs, (w, i), pairs, |p| p.key())
-            })
-            .collect();
-        let keep = |a: u32, b: u32| {
-            alive[a as usize] && alive[b as usize] && !dirty[a as usize] && !dirty[b as usize]
-        };
-        let kept: Vec<_> = std::mem::take(&mut self.pairs)
-            .into_iter()
-            .filter(|k| keep(k.key.0, k.key.1))
-            .collect();
-        let kept_walls: Vec<_> = std::mem::take(&mut self.wall_pairs)
-            .into_iter()
-            .filter(|k| {
-                alive[k.key.1 as usize] && !dirty[k.key.1 as usize] && !moved[k.key.0 as usize]
-            })
-            .collect();
-        self.pairs = merge_blocks(kept, fresh);
-        self.wall_pairs = merge_blocks(kept_walls, fresh_walls);
-        self.incidence = Incidence::of(&self.pairs, dirty.len(), true);
-        self.wall_incidence = Incidence::of(&self.wall_pairs, dirty.len(), false);
-        let b = &mut self.bodies;
-        for i in 0..dirty.len() {
-            if dirty[i] {
-                b.ref_pos[i] = b.pos[i];
-                b.ref_q[i] = b.q[i];
-            }
-        }
-        for (w, m) in moved.iter().enumerate() {
-            if *m {
-                self.wall_ref[w] = self.wall_pose[w];
-            }
-        }
-        self.removed_since_rebuild = false;
-        self.rebuilds += 1;
-    }
-
-    /// The sphere pairs of seeds a < b within the skin.
-    fn seed_pairs_of(&self, a: u32, b: u32) -> Vec<SpherePair> {
-        let mut local = Vec::new();
-        sphere_pairs_within(
-            &self.view(a as usize),
-            &self.view(b as usize),
-            self.skin,
-            &mut local,
-        );
-        let ta = &self.seed_types[self.bodies.seed_type[a as usize] as usize];
-        let tb = &self.seed_types[self.bodies.seed_type[b as usize] as usize];
-        let coeff = (ta.material * self.materials.len() + tb.material) as u32;
-        local
-            .into_iter()
-            .map(|(i, j)| SpherePair {
-                a,
-                b,
-                sa: ta.first_sphere as u32 + i,
-                sb: tb.first_sphere as u32 + j,
-                coeff,
-                shear: Vec3::zeros(),
-                roll: Vec3::zeros(),
-            })
-            .collect()
-    }
-
-    /// The sphere-wall pairs of seed `i` and wall `w` within the skin.
-    fn wall_pairs_of(&self, w: usize, i: usize) -> Vec<WallPair> {
-        let wall = &self.walls[w];
-        let pose = &self.wall_pose[w];
-        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
-        let reach = self.skin;
-        let pos = self.bodies.pos[i];
-        let near = match &wall.shape {
-            WallShape::Mesh(_) => true,
-            // a plate's edge test on the centre is not conclusive: test the infinite plane
-            WallShape::Plane { point, normal, .. } => {
-                let x0 = pose.to_initial(&pos);
-                (x0 - point).dot(normal).abs() < t.bounding_radius + reach
-            }
-            WallShape::CylinderInner { .. } => {
-                wall.hit(pose, &pos, t.bounding_radius, reach).is_some()
-            }
-        };
-        if !near {
-            return Vec::new();
-        }
-        let coeff = (t.material * self.materials.len() + wall.material) as u32;
-        self.seed_spheres(i)
-            .enumerate()
-            .filter(|(_, (x, r))| wall.hit(pose, x, *r, reach).is_some())
-            .map(|(k, _)| WallPair {
-                wall: w as u32,
-                body: i as u32,
-                sphere: (t.first_sphere + k) as u32,
-                coeff,
-                shear: Vec3::zeros(),
-                roll: Vec3::zeros(),
-            })
-            .collect()
-    }
-
-    /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current
-    /// poses and update the broad phase.
-    fn sync_rapier(&mut self, dirty: &[bool]) {
-        let r = &mut self.rapier;
-        let mut moved: Vec<ColliderHandle> = Vec::with_capacity(self.bodies.pos.len() + 4);
-        for i in 0..self.bodies.pos.len() {
-            if !self.bodies.alive[i] || !dirty[i] {
-                continue;
-            }
-            let p = pose(&self.bodies.pos[i], &self.bodies.q[i]);
-            if let Some(rb) = r.bodies.get_mut(self.bodies.handle[i]) {
-                rb.set_position(p, false);
-            }
-            if let Some(c) = r.colliders.get_mut(self.bodies.collider[i]) {
-                c.set_position(p);
-            }
-            moved.push(self.bodies.collider[i]);
-        }
-        for (w, h) in r.wall_colliders.iter().enumerate() {
-            if let Some(h) = h {
-                let wp = &self.wall_pose[w];
-                let iso = nalgebra::Isometry3::from_parts(
-                    Translation3::from(wp.pivot_now() - wp.rotation * wp.pivot),
-                    wp.rotation,
-                );
-                if let Some(c) = r.colliders.get_mut(*h) {
-                    c.set_position(iso.into());
-                }
-                moved.push(*h);
-            }
-        }
-        let _ = r.colliders.take_modified();
-        r.events.clear();
-        r.broad_phase.update(
-            &r.params,
-            &r.colliders,
-            &r.bodies,
-            &moved,
-            &r.removed,
-            &mut r.events,
-        );
-        r.removed.clear();
-        for e in &r.events {
-            match e {
-                BroadPhasePairEvent::AddPair(p) => {
-                    let (a, b) = (
-                        p.collider1.into_raw_parts().0,
-                        p.collider2.into_raw_parts().0,
-                    );
-                    r.candidates.insert((a.min(b), a.max(b)));
-                }
-                BroadPhasePairEvent::DeletePair(p) => {
-                    let (a, b) = (
-                        p.collider1.into_raw_parts().0,
-                        p.collider2.into_raw_parts().0,
-                    );
-                    r.candidates.remove(&(a.min(b), a.max(b)));
-                }
-            }
-        }
-        // drop pairs whose collider is gone (removed seeds)
-        let owners = &r.owners;
-        let alive = &self.bodies.alive;
-        let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
-            Some(Owner::Seed(s)) => alive[s as usize],
-            Some(Owner::Wall(_)) => true,
-            None => false,
-        };
-        r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+    /// Listed sphere pairs (seed-seed and seed-wall) the contact loop tests each step.
+    pub fn listed_pairs(&self) -> usize {
+        self.pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
+            + self.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
     }
 
     /// Number of candidate collider pairs the broad phase currently reports.
@@ -893,25 +652,3 @@ impl World {
     }
 }
 
-/// A block of `pairs` under `key`, with the history of the matching pairs of the old block of
-/// the same key (found by binary search in the sorted `old`); `None` when empty.
-fn block_with_history<T: Copy + ContactHistory, K: Ord>(
-    old: &[PairBlock<T>],
-    key: (u32, u32),
-    mut pairs: Vec<T>,
-    pair_key: impl Fn(&T) -> K,
-) -> Option<PairBlock<T>> {
-    if pairs.is_empty() {
-        return None;
-    }
-    if let Ok(k) = old.binary_search_by_key(&key, |b| b.key) {
-        carry_history(&old[k].pairs, &mut pairs, pair_key, |o, n| {
-            n.take_history(o)
-        });
-    }
-    Some(PairBlock {
-        key,
-        pairs,
-        total: Default::default(),
-    })
-}

@@ -1,0 +1,461 @@
+//! Keeping the contact lists valid from step to step.
+//!
+//! Two levels, each with its own tolerance:
+//! - **Body pairs (Rapier's broad phase).** Each seed's AABB is loosened by `skin / 2 + margin`;
+//!   a seed is re-synchronised with Rapier only when it may have moved more than `margin` since
+//!   its last sync. Two seeds that are not a candidate pair are then more than a skin apart.
+//! - **Sphere pairs (one block per candidate pair).** A block lists the sphere pairs closer than
+//!   the skin and records the pair's relative pose and a lower bound of the gap of every sphere
+//!   pair it left out (the tree search returns it). The block is rebuilt only when the two bodies
+//!   may have moved *relative to each other* by more than that bound, so seeds that fall, slide
+//!   or rest together keep their lists, and a far candidate pair is rarely searched again.
+//!   Wall blocks are rebuilt when the seed or the wall may have moved half a skin.
+//!
+//! A cheap test first: each seed's accumulated path (a bound of how far any of its spheres has
+//! moved); the exact relative-pose bound is evaluated only when the two paths exceed the budget.
+
+use nalgebra::{Matrix3, Translation3};
+use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
+
+use super::{pose, Owner, World};
+use crate::contact::neighbours::{
+    merge_by_key, sphere_pairs_within, Incidence, PairBlock, SpherePair, WallPair,
+};
+use crate::world::walls::WallShape;
+use crate::Vec3;
+
+/// The validity record of one candidate pair's block.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Watch {
+    /// (seed a, seed b) with a < b, or (wall, seed).
+    pub key: (u32, u32),
+    /// b's frame -> a's frame at the build (seed pairs).
+    rot: Matrix3<f64>,
+    /// b's centre in a's frame at the build (seed pairs).
+    shift: Vec3,
+    /// How far the pair may move (relative, m) before the block must be rebuilt.
+    budget: f64,
+    /// Accumulated path of a plus that of b (seed pairs), or of the seed (wall pairs), at the build.
+    path0: f64,
+}
+
+impl World {
+    /// Keep the contact lists valid (see the module text). Returns whether any block changed.
+    pub fn update_lists(&mut self) -> bool {
+        if !self.lists_valid || self.rebuild_every_step {
+            self.rebuild_lists();
+            return true;
+        }
+        self.refresh(false)
+    }
+
+    /// Rebuild every list from scratch.
+    pub fn rebuild_lists(&mut self) {
+        self.refresh(true);
+        self.lists_valid = true;
+    }
+
+    /// Largest distance any sphere of body `i` may have moved since its last Rapier sync (m).
+    fn body_displacement(&self, i: usize) -> f64 {
+        let b = &self.bodies;
+        let t = &self.seed_types[b.seed_type[i] as usize];
+        (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius
+    }
+
+    /// Largest distance any point of wall `w` may have moved since pose `from` (m).
+    fn wall_displacement(&self, w: usize, from: &super::WallPose) -> f64 {
+        let wall = &self.walls[w];
+        if wall.motion.is_fixed() {
+            return 0.0;
+        }
+        let now = &self.wall_pose[w];
+        (from.displacement - now.displacement).norm()
+            + from.rotation.angle_to(&now.rotation) * wall.shape.extent_about(&from.pivot)
+    }
+
+    /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement).
+    fn advance_paths(&mut self) {
+        let b = &mut self.bodies;
+        for i in 0..b.pos.len() {
+            if !b.alive[i] {
+                continue;
+            }
+            let rho = self.seed_types[b.seed_type[i] as usize].bounding_radius;
+            b.path[i] += (b.pos[i] - b.last_pos[i]).norm() + b.q[i].angle_to(&b.last_q[i]) * rho;
+            b.last_pos[i] = b.pos[i];
+            b.last_q[i] = b.q[i];
+        }
+    }
+
+    fn refresh(&mut self, full: bool) -> bool {
+        let n = self.bodies.pos.len();
+        self.advance_paths();
+        let mut fresh = std::mem::take(&mut self.fresh);
+        fresh.resize(n, false);
+        let resync: Vec<bool> = (0..n)
+            .map(|i| {
+                self.bodies.alive[i]
+                    && (full || fresh[i] || self.body_displacement(i) > self.margin)
+            })
+            .collect();
+        let mesh_moved = (0..self.walls.len()).any(|w| {
+            matches!(self.walls[w].shape, WallShape::Mesh(_))
+                && self.wall_displacement(w, &self.wall_sync[w]) > self.margin
+        });
+        let synced = full || self.sync_needed || mesh_moved || resync.iter().any(|r| *r);
+        if synced {
+            self.sync_rapier(&resync);
+            self.candidate_keys();
+        }
+        let half = 0.5 * self.skin;
+        let wall_moved: Vec<bool> = (0..self.walls.len())
+            .map(|w| full || self.wall_displacement(w, &self.wall_ref[w]) > half)
+            .collect();
+        let seeds = self.refresh_seed_blocks(full, synced);
+        let walls = self.refresh_wall_blocks(synced, &wall_moved);
+        for (w, m) in wall_moved.iter().enumerate() {
+            if *m {
+                self.wall_ref[w] = self.wall_pose[w];
+            }
+        }
+        if seeds {
+            self.incidence = Incidence::of(&self.pairs, n, true);
+        }
+        if walls {
+            self.wall_incidence = Incidence::of(&self.wall_pairs, n, false);
+        }
+        self.fresh = vec![false; n];
+        if seeds || walls {
+            self.rebuilds += 1;
+        }
+        seeds || walls
+    }
+
+    /// The candidate keys in seed and wall ids, sorted: seed pairs from the broad phase; every
+    /// (plane or cylinder wall, seed); (mesh, seed) pairs from the broad phase.
+    fn candidate_keys(&mut self) {
+        let owner = |c: u32| self.rapier.owners[c as usize];
+        let mut seeds = Vec::with_capacity(self.rapier.candidates.len());
+        let mut walls = Vec::new();
+        for &(c1, c2) in &self.rapier.candidates {
+            match (owner(c1), owner(c2)) {
+                (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => seeds.push((a.min(b), a.max(b))),
+                (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
+                | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => walls.push((w, s)),
+                _ => {}
+            }
+        }
+        for (w, wall) in self.walls.iter().enumerate() {
+            if !matches!(wall.shape, WallShape::Mesh(_)) {
+                let alive = self.bodies.alive.iter().enumerate().filter(|(_, a)| **a);
+                walls.extend(alive.map(|(i, _)| (w as u32, i as u32)));
+            }
+        }
+        seeds.sort_unstable();
+        seeds.dedup();
+        walls.sort_unstable();
+        walls.dedup();
+        self.seed_keys = seeds;
+        self.wall_keys = walls;
+    }
+
+    /// Whether the block of seed pair `w` may now miss a sphere pair within the skin.
+    fn seed_block_stale(&self, w: &Watch) -> bool {
+        let (a, b) = (w.key.0 as usize, w.key.1 as usize);
+        let bd = &self.bodies;
+        if bd.path[a] + bd.path[b] - w.path0 <= w.budget {
+            return false;
+        }
+        let ra_t = bd.rot[a].transpose();
+        let rot = ra_t * bd.rot[b];
+        let shift = ra_t * (bd.pos[b] - bd.pos[a]);
+        let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
+        // a point at distance rho turned by angle t moves 2 rho sin(t/2) = rho |R - R0|_F / sqrt 2
+        let turn = (rot - w.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
+        (shift - w.shift).norm() + rho * turn > w.budget
+    }
+
+    /// Rebuild stale seed blocks, build those of new candidates, drop those of lost ones.
+    fn refresh_seed_blocks(&mut self, full: bool, synced: bool) -> bool {
+        use rayon::prelude::*;
+        let stale: Vec<bool> = self
+            .watch
+            .par_iter()
+            .with_min_len(64)
+            .map(|w| full || self.seed_block_stale(w))
+            .collect();
+        if !synced && !stale.iter().any(|s| *s) {
+            return false;
+        }
+        let keys: &[(u32, u32)] = if synced { &self.seed_keys } else { &[] };
+        let (kept, jobs) = plan(&self.watch, &stale, synced.then_some(keys));
+        let built: Vec<(Watch, Option<PairBlock<SpherePair>>)> = jobs
+            .par_iter()
+            .map(|&(a, b)| self.build_seed_block(a, b))
+            .collect();
+        self.blocks_built += jobs.len() as u64;
+        let old = std::mem::take(&mut self.pairs);
+        let kept_blocks = keep_blocks(old, &kept);
+        let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
+        self.pairs = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
+        self.watch = merge_by_key(kept, watches, |w| w.key);
+        true
+    }
+
+    /// Rebuild wall blocks of seeds or walls that moved half a skin; follow the candidates.
+    fn refresh_wall_blocks(&mut self, synced: bool, wall_moved: &[bool]) -> bool {
+        use rayon::prelude::*;
+        let path = &self.bodies.path;
+        let stale: Vec<bool> = self
+            .wall_watch
+            .iter()
+            .map(|w| wall_moved[w.key.0 as usize] || path[w.key.1 as usize] - w.path0 > w.budget)
+            .collect();
+        if !synced && !stale.iter().any(|s| *s) {
+            return false;
+        }
+        let keys: &[(u32, u32)] = if synced { &self.wall_keys } else { &[] };
+        let (kept, jobs) = plan(&self.wall_watch, &stale, synced.then_some(keys));
+        let built: Vec<(Watch, Option<PairBlock<WallPair>>)> = jobs
+            .par_iter()
+            .with_min_len(16)
+            .map(|&(w, i)| self.build_wall_block(w, i))
+            .collect();
+        self.blocks_built += jobs.len() as u64;
+        let old = std::mem::take(&mut self.wall_pairs);
+        let kept_blocks = keep_blocks(old, &kept);
+        let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
+        self.wall_pairs =
+            merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
+        self.wall_watch = merge_by_key(kept, watches, |w| w.key);
+        true
+    }
+
+    /// The block of seeds a < b (None when no sphere pair is within the skin) and its record.
+    fn build_seed_block(&self, a: u32, b: u32) -> (Watch, Option<PairBlock<SpherePair>>) {
+        let bd = &self.bodies;
+        let (ia, ib) = (a as usize, b as usize);
+        let mut local = Vec::new();
+        let gap = sphere_pairs_within(&self.view(ia), &self.view(ib), self.skin, &mut local);
+        let ra_t = bd.rot[ia].transpose();
+        let watch = Watch {
+            key: (a, b),
+            rot: ra_t * bd.rot[ib],
+            shift: ra_t * (bd.pos[ib] - bd.pos[ia]),
+            budget: gap,
+            path0: bd.path[ia] + bd.path[ib],
+        };
+        if local.is_empty() {
+            return (watch, None);
+        }
+        let ta = &self.seed_types[bd.seed_type[ia] as usize];
+        let tb = &self.seed_types[bd.seed_type[ib] as usize];
+        let coeff = (ta.material * self.materials.len() + tb.material) as u32;
+        let (fa, fb) = (ta.first_sphere as u32, tb.first_sphere as u32);
+        let mut pairs: Vec<SpherePair> = local
+            .into_iter()
+            .map(|(i, j)| SpherePair {
+                sa: fa + i,
+                sb: fb + j,
+            })
+            .collect();
+        pairs.sort_unstable();
+        let block = PairBlock::new((a, b), coeff, pairs, old_block(&self.pairs, (a, b)));
+        (watch, Some(block))
+    }
+
+    /// The block of wall `w` and seed `i` and its record.
+    fn build_wall_block(&self, w: u32, i: u32) -> (Watch, Option<PairBlock<WallPair>>) {
+        let watch = Watch {
+            key: (w, i),
+            rot: Matrix3::identity(),
+            shift: Vec3::zeros(),
+            budget: 0.5 * self.skin,
+            path0: self.bodies.path[i as usize],
+        };
+        let (coeff, pairs) = self.wall_pairs_of(w as usize, i as usize);
+        let block = (!pairs.is_empty()).then(|| {
+            PairBlock::new((w, i), coeff, pairs, old_block(&self.wall_pairs, (w, i)))
+        });
+        (watch, block)
+    }
+
+    /// The material-pair index and the sphere-wall pairs of seed `i` and wall `w` within the skin.
+    fn wall_pairs_of(&self, w: usize, i: usize) -> (u32, Vec<WallPair>) {
+        let wall = &self.walls[w];
+        let pose = &self.wall_pose[w];
+        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
+        let reach = self.skin;
+        let (pos, rot) = (self.bodies.pos[i], self.bodies.rot[i]);
+        // a conservative test of a bounding sphere (world centre x, radius r): for a plate the
+        // infinite plane, since its edge test on a centre is not conclusive
+        let near = |x: &Vec3, r: f64| match &wall.shape {
+            WallShape::Mesh(_) => true,
+            WallShape::Plane { point, normal, .. } => {
+                (pose.to_initial(x) - point).dot(normal).abs() < r + reach
+            }
+            WallShape::CylinderInner { .. } => wall.hit(pose, x, r, reach).is_some(),
+        };
+        let coeff = (t.material * self.materials.len() + wall.material) as u32;
+        if !near(&pos, t.bounding_radius) {
+            return (coeff, Vec::new());
+        }
+        let first = t.first_sphere;
+        let mut found = Vec::new();
+        t.tree.for_each_near(
+            |c, r| near(&(pos + rot * c), r),
+            |k| {
+                let x = pos + rot * self.sphere_centers[first + k as usize];
+                if wall.hit(pose, &x, self.sphere_radii[first + k as usize], reach).is_some() {
+                    found.push(k);
+                }
+            },
+        );
+        found.sort_unstable();
+        let pairs = found
+            .into_iter()
+            .map(|k| WallPair {
+                sphere: (first + k as usize) as u32,
+            })
+            .collect();
+        (coeff, pairs)
+    }
+
+    /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current
+    /// poses and update the broad phase.
+    fn sync_rapier(&mut self, dirty: &[bool]) {
+        // each seed's AABB loosened by skin/2 + margin (see the module text)
+        self.rapier.params.normalized_prediction_distance = 1.0 + 2.0 * self.margin / self.skin;
+        for i in 0..dirty.len() {
+            if dirty[i] {
+                self.bodies.ref_pos[i] = self.bodies.pos[i];
+                self.bodies.ref_q[i] = self.bodies.q[i];
+            }
+        }
+        self.wall_sync.clone_from(&self.wall_pose);
+        self.sync_needed = false;
+        let r = &mut self.rapier;
+        let mut moved: Vec<ColliderHandle> = Vec::with_capacity(self.bodies.pos.len() + 4);
+        for i in 0..self.bodies.pos.len() {
+            if !self.bodies.alive[i] || !dirty[i] {
+                continue;
+            }
+            let p = pose(&self.bodies.pos[i], &self.bodies.q[i]);
+            if let Some(rb) = r.bodies.get_mut(self.bodies.handle[i]) {
+                rb.set_position(p, false);
+            }
+            if let Some(c) = r.colliders.get_mut(self.bodies.collider[i]) {
+                c.set_position(p);
+            }
+            moved.push(self.bodies.collider[i]);
+        }
+        for (w, h) in r.wall_colliders.iter().enumerate() {
+            if let Some(h) = h {
+                let wp = &self.wall_pose[w];
+                let iso = nalgebra::Isometry3::from_parts(
+                    Translation3::from(wp.pivot_now() - wp.rotation * wp.pivot),
+                    wp.rotation,
+                );
+                if let Some(c) = r.colliders.get_mut(*h) {
+                    c.set_position(iso.into());
+                }
+                moved.push(*h);
+            }
+        }
+        let _ = r.colliders.take_modified();
+        r.events.clear();
+        r.broad_phase.update(
+            &r.params,
+            &r.colliders,
+            &r.bodies,
+            &moved,
+            &r.removed,
+            &mut r.events,
+        );
+        r.removed.clear();
+        for e in &r.events {
+            match e {
+                BroadPhasePairEvent::AddPair(p) => {
+                    let (a, b) = (
+                        p.collider1.into_raw_parts().0,
+                        p.collider2.into_raw_parts().0,
+                    );
+                    r.candidates.insert((a.min(b), a.max(b)));
+                }
+                BroadPhasePairEvent::DeletePair(p) => {
+                    let (a, b) = (
+                        p.collider1.into_raw_parts().0,
+                        p.collider2.into_raw_parts().0,
+                    );
+                    r.candidates.remove(&(a.min(b), a.max(b)));
+                }
+            }
+        }
+        // drop pairs whose collider is gone (removed seeds)
+        let owners = &r.owners;
+        let alive = &self.bodies.alive;
+        let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
+            Some(Owner::Seed(s)) => alive[s as usize],
+            Some(Owner::Wall(_)) => true,
+            None => false,
+        };
+        r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+    }
+}
+
+/// Split the records into those kept and the keys to (re)build: with `keys` (the candidates after
+/// a broad-phase update) every key without a valid record is built and records of lost keys are
+/// dropped; without, the stale records are rebuilt.
+fn plan(
+    watch: &[Watch],
+    stale: &[bool],
+    keys: Option<&[(u32, u32)]>,
+) -> (Vec<Watch>, Vec<(u32, u32)>) {
+    let (mut kept, mut jobs) = (Vec::with_capacity(watch.len()), Vec::new());
+    match keys {
+        None => {
+            for (w, s) in watch.iter().zip(stale) {
+                if *s {
+                    jobs.push(w.key);
+                } else {
+                    kept.push(*w);
+                }
+            }
+        }
+        Some(keys) => {
+            let mut k = 0;
+            for &key in keys {
+                while k < watch.len() && watch[k].key < key {
+                    k += 1;
+                }
+                if k < watch.len() && watch[k].key == key && !stale[k] {
+                    kept.push(watch[k]);
+                } else {
+                    jobs.push(key);
+                }
+            }
+        }
+    }
+    (kept, jobs)
+}
+
+/// The blocks of `old` whose key has a kept record (both sorted by key).
+fn keep_blocks<T>(old: Vec<PairBlock<T>>, kept: &[Watch]) -> Vec<PairBlock<T>> {
+    let mut k = 0;
+    old.into_iter()
+        .filter(|b| {
+            while k < kept.len() && kept[k].key < b.key {
+                k += 1;
+            }
+            k < kept.len() && kept[k].key == b.key
+        })
+        .collect()
+}
+
+/// The block of `key` in the sorted `blocks`, if any.
+fn old_block<T>(blocks: &[PairBlock<T>], key: (u32, u32)) -> Option<&PairBlock<T>> {
+    blocks
+        .binary_search_by_key(&key, |b| b.key)
+        .ok()
+        .map(|k| &blocks[k])
+}
