@@ -243,7 +243,10 @@ pub enum TimeStepRule {
     /// `fraction` of the Rayleigh time step of the smallest sphere (the paper: 25 %).
     Rayleigh,
     /// `fraction` of the Hertz contact duration of the clump's own mass on its stiffest partner at
-    /// `impact_speed`: a sphere inside a clump never vibrates on its own, the body does.
+    /// `impact_speed`, with the seed's own surface (its smallest half extent) as the contact
+    /// radius: a sphere inside a clump never vibrates on its own, the body does, and a fine
+    /// clump's touching spheres act together like the smooth seed. The same step for every
+    /// sphere count.
     ClumpHertz,
     /// `fixed` seconds.
     Fixed,
@@ -285,11 +288,13 @@ impl Default for TimeStepConfig {
 pub const STABILITY_FRACTION: f64 = 0.1;
 
 /// The time step of `cfg` and the stability estimate, for a clump of `mass` with smallest
-/// sphere radius `min_radius` of material `m` meeting a partner with equivalent modulus `youngs_eff`.
+/// sphere radius `min_radius` and surface radius `surface_radius` (smallest half extent) of
+/// material `m` meeting a partner with equivalent modulus `youngs_eff`.
 pub fn choose_time_step(
     cfg: &TimeStepConfig,
     mass: f64,
     min_radius: f64,
+    surface_radius: f64,
     m: &Material,
     youngs_eff: f64,
 ) -> Result<(f64, f64)> {
@@ -303,7 +308,8 @@ pub fn choose_time_step(
         }
         TimeStepRule::ClumpHertz => {
             check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
-            cfg.fraction * t_c
+            let r = surface_radius.max(min_radius);
+            cfg.fraction * hertz_contact_time(mass, r, youngs_eff, cfg.impact_speed)
         }
         TimeStepRule::Fixed => {
             check_positive("time_step.fixed", cfg.fixed)?;

@@ -150,10 +150,11 @@ impl Incidence {
     pub fn of<T>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
         let mut starts = vec![0u32; n + 1];
         let sides = |b: &PairBlock<T>| {
+            let pair = [(b.key.0, 0u32), (b.key.1, 1)];
             if both {
-                vec![(b.key.0, 0u32), (b.key.1, 1)]
+                pair.into_iter().take(2)
             } else {
-                vec![(b.key.1, 0)]
+                [(b.key.1, 0u32), (0, 0)].into_iter().take(1)
             }
         };
         for b in blocks {

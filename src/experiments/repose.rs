@@ -324,6 +324,7 @@ pub fn build_world_mixed(
         &cfg.time_step,
         clump.mass,
         clump.min_radius(),
+        clump.surface_radius(),
         &cfg.seed_material,
         youngs_eff,
     )?;

@@ -468,6 +468,7 @@ pub fn build(cfg: &SeederConfig, mesh_dir: &Path) -> Result<(Simulation, SeederP
         &cfg.time_step,
         clump.mass,
         clump.min_radius(),
+        clump.surface_radius(),
         &cfg.seed_material,
         youngs_eff,
     )?;

@@ -102,17 +102,22 @@ impl World {
             matches!(self.walls[w].shape, WallShape::Mesh(_))
                 && self.wall_displacement(w, &self.wall_sync[w]) > self.margin
         });
-        let synced = full || self.sync_needed || mesh_moved || resync.iter().any(|r| *r);
-        if synced {
-            self.sync_rapier(&resync);
+        let added = fresh.iter().any(|f| *f);
+        let removed = self.sync_needed;
+        let synced = full || removed || mesh_moved || resync.iter().any(|r| *r);
+        // the candidate keys change with the broad phase's pair events and with added or removed
+        // seeds (every seed is a candidate of every plane and cylinder wall)
+        let keys_changed = synced && (self.sync_rapier(&resync) || full || added || removed);
+        if keys_changed {
             self.candidate_keys();
         }
+        let built_before = self.blocks_built;
         let half = 0.5 * self.skin;
         let wall_moved: Vec<bool> = (0..self.walls.len())
             .map(|w| full || self.wall_displacement(w, &self.wall_ref[w]) > half)
             .collect();
-        let seeds = self.refresh_seed_blocks(full, synced);
-        let walls = self.refresh_wall_blocks(synced, &wall_moved);
+        let seeds = self.refresh_seed_blocks(full, keys_changed);
+        let walls = self.refresh_wall_blocks(keys_changed, &wall_moved);
         for (w, m) in wall_moved.iter().enumerate() {
             if *m {
                 self.wall_ref[w] = self.wall_pose[w];
@@ -125,10 +130,10 @@ impl World {
             self.wall_incidence = Incidence::of(&self.wall_pairs, n, false);
         }
         self.fresh = vec![false; n];
-        if seeds || walls {
+        if self.blocks_built > built_before {
             self.rebuilds += 1;
         }
-        seeds || walls
+        self.blocks_built > built_before
     }
 
     /// The candidate keys in seed and wall ids, sorted: seed pairs from the broad phase; every
@@ -175,8 +180,9 @@ impl World {
         (shift - w.shift).norm() + rho * turn > w.budget
     }
 
-    /// Rebuild stale seed blocks, build those of new candidates, drop those of lost ones.
-    fn refresh_seed_blocks(&mut self, full: bool, synced: bool) -> bool {
+    /// Rebuild stale seed blocks; when the candidates changed, also build those of new candidates
+    /// and drop those of lost ones. Returns whether the block list changed shape.
+    fn refresh_seed_blocks(&mut self, full: bool, keys_changed: bool) -> bool {
         use rayon::prelude::*;
         let stale: Vec<bool> = self
             .watch
@@ -184,11 +190,20 @@ impl World {
             .with_min_len(64)
             .map(|w| full || self.seed_block_stale(w))
             .collect();
-        if !synced && !stale.iter().any(|s| *s) {
-            return false;
+        if !keys_changed {
+            let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
+            if jobs.is_empty() {
+                return false;
+            }
+            let built: Vec<_> = jobs
+                .par_iter()
+                .map(|&k| self.build_seed_block(self.watch[k].key.0, self.watch[k].key.1))
+                .collect();
+            self.blocks_built += jobs.len() as u64;
+            let blocks = replace_records(&mut self.watch, &jobs, built);
+            return apply_in_place(&mut self.pairs, blocks);
         }
-        let keys: &[(u32, u32)] = if synced { &self.seed_keys } else { &[] };
-        let (kept, jobs) = plan(&self.watch, &stale, synced.then_some(keys));
+        let (kept, jobs) = plan(&self.watch, &stale, &self.seed_keys);
         let built: Vec<(Watch, Option<PairBlock<SpherePair>>)> = jobs
             .par_iter()
             .map(|&(a, b)| self.build_seed_block(a, b))
@@ -202,8 +217,9 @@ impl World {
         true
     }
 
-    /// Rebuild wall blocks of seeds or walls that moved half a skin; follow the candidates.
-    fn refresh_wall_blocks(&mut self, synced: bool, wall_moved: &[bool]) -> bool {
+    /// Rebuild wall blocks of seeds or walls that moved half a skin; when the candidates
+    /// changed, follow them. Returns whether the block list changed shape.
+    fn refresh_wall_blocks(&mut self, keys_changed: bool, wall_moved: &[bool]) -> bool {
         use rayon::prelude::*;
         let path = &self.bodies.path;
         let stale: Vec<bool> = self
@@ -211,11 +227,21 @@ impl World {
             .iter()
             .map(|w| wall_moved[w.key.0 as usize] || path[w.key.1 as usize] - w.path0 > w.budget)
             .collect();
-        if !synced && !stale.iter().any(|s| *s) {
-            return false;
+        if !keys_changed {
+            let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
+            if jobs.is_empty() {
+                return false;
+            }
+            let built: Vec<_> = jobs
+                .par_iter()
+                .with_min_len(16)
+                .map(|&k| self.build_wall_block(self.wall_watch[k].key.0, self.wall_watch[k].key.1))
+                .collect();
+            self.blocks_built += jobs.len() as u64;
+            let blocks = replace_records(&mut self.wall_watch, &jobs, built);
+            return apply_in_place(&mut self.wall_pairs, blocks);
         }
-        let keys: &[(u32, u32)] = if synced { &self.wall_keys } else { &[] };
-        let (kept, jobs) = plan(&self.wall_watch, &stale, synced.then_some(keys));
+        let (kept, jobs) = plan(&self.wall_watch, &stale, &self.wall_keys);
         let built: Vec<(Watch, Option<PairBlock<WallPair>>)> = jobs
             .par_iter()
             .with_min_len(16)
@@ -323,7 +349,8 @@ impl World {
 
     /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current
     /// poses and update the broad phase.
-    fn sync_rapier(&mut self, dirty: &[bool]) {
+    /// Returns whether the broad phase reported pair changes.
+    fn sync_rapier(&mut self, dirty: &[bool]) -> bool {
         // each seed's AABB loosened by skin/2 + margin (see the module text)
         self.rapier.params.normalized_prediction_distance = 1.0 + 2.0 * self.margin / self.skin;
         for i in 0..dirty.len() {
@@ -364,6 +391,7 @@ impl World {
         }
         let _ = r.colliders.take_modified();
         r.events.clear();
+        let had_removed = !r.removed.is_empty();
         r.broad_phase.update(
             &r.params,
             &r.colliders,
@@ -391,52 +419,78 @@ impl World {
                 }
             }
         }
-        // drop pairs whose collider is gone (removed seeds)
-        let owners = &r.owners;
-        let alive = &self.bodies.alive;
-        let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
-            Some(Owner::Seed(s)) => alive[s as usize],
-            Some(Owner::Wall(_)) => true,
-            None => false,
-        };
-        r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+        if had_removed {
+            // drop pairs whose collider is gone (removed seeds)
+            let owners = &r.owners;
+            let alive = &self.bodies.alive;
+            let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
+                Some(Owner::Seed(s)) => alive[s as usize],
+                Some(Owner::Wall(_)) => true,
+                None => false,
+            };
+            r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+        }
+        !r.events.is_empty() || had_removed
     }
 }
 
-/// Split the records into those kept and the keys to (re)build: with `keys` (the candidates after
-/// a broad-phase update) every key without a valid record is built and records of lost keys are
-/// dropped; without, the stale records are rebuilt.
-fn plan(
-    watch: &[Watch],
-    stale: &[bool],
-    keys: Option<&[(u32, u32)]>,
-) -> (Vec<Watch>, Vec<(u32, u32)>) {
+/// Split the records into those kept and the keys to (re)build, after the candidates changed:
+/// every key of `keys` without a valid record is built; records of lost keys are dropped.
+fn plan(watch: &[Watch], stale: &[bool], keys: &[(u32, u32)]) -> (Vec<Watch>, Vec<(u32, u32)>) {
     let (mut kept, mut jobs) = (Vec::with_capacity(watch.len()), Vec::new());
-    match keys {
-        None => {
-            for (w, s) in watch.iter().zip(stale) {
-                if *s {
-                    jobs.push(w.key);
-                } else {
-                    kept.push(*w);
-                }
-            }
+    let mut k = 0;
+    for &key in keys {
+        while k < watch.len() && watch[k].key < key {
+            k += 1;
         }
-        Some(keys) => {
-            let mut k = 0;
-            for &key in keys {
-                while k < watch.len() && watch[k].key < key {
-                    k += 1;
-                }
-                if k < watch.len() && watch[k].key == key && !stale[k] {
-                    kept.push(watch[k]);
-                } else {
-                    jobs.push(key);
-                }
-            }
+        if k < watch.len() && watch[k].key == key && !stale[k] {
+            kept.push(watch[k]);
+        } else {
+            jobs.push(key);
         }
     }
     (kept, jobs)
+}
+
+/// Put the rebuilt records at their places `jobs` (same keys); hand back the blocks by key.
+fn replace_records<T>(
+    watch: &mut [Watch],
+    jobs: &[usize],
+    built: Vec<(Watch, Option<PairBlock<T>>)>,
+) -> Vec<((u32, u32), Option<PairBlock<T>>)> {
+    jobs.iter()
+        .zip(built)
+        .map(|(&k, (w, b))| {
+            watch[k] = w;
+            (w.key, b)
+        })
+        .collect()
+}
+
+/// Apply rebuilt blocks of unchanged keys: in place where a block stays non-empty; blocks that
+/// became empty are removed and new ones inserted. Returns whether the list changed shape.
+fn apply_in_place<T>(
+    blocks: &mut Vec<PairBlock<T>>,
+    rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
+) -> bool {
+    let (mut added, mut removed) = (Vec::new(), Vec::new());
+    for (key, blk) in rebuilt {
+        match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
+            (Ok(p), Some(b)) => blocks[p] = b,
+            (Ok(_), None) => removed.push(key),
+            (Err(_), Some(b)) => added.push(b),
+            (Err(_), None) => {}
+        }
+    }
+    if added.is_empty() && removed.is_empty() {
+        return false;
+    }
+    let kept: Vec<_> = std::mem::take(blocks)
+        .into_iter()
+        .filter(|b| removed.binary_search(&b.key).is_err())
+        .collect();
+    *blocks = merge_by_key(kept, added, |b| b.key);
+    true
 }
 
 /// The blocks of `old` whose key has a kept record (both sorted by key).

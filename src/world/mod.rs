@@ -43,7 +43,8 @@ pub struct ContactOptions {
     pub rolling: RollingOptions,
     /// A run stops when an overlap exceeds this fraction of the smaller sphere radius (a blow-up
     /// detector, not an accuracy rule: soft seeds at 2 m/s legitimately reach ~0.3 of a 0.5 mm
-    /// clump sphere; at 1.0 a sphere centre has reached the other surface).
+    /// clump sphere; at 1.0 a sphere centre has reached the other surface; fine clumps, whose
+    /// spheres are smaller than a seed's impact overlap, need more: up to 5).
     #[serde(default = "default_max_overlap")]
     pub max_overlap_fraction: f64,
 }
@@ -244,7 +245,7 @@ impl World {
             "max_overlap_fraction",
             options.max_overlap_fraction,
             0.0,
-            1.0,
+            5.0,
             false,
             true,
         )?;

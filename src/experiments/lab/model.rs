@@ -190,6 +190,7 @@ impl LabModel {
             &self.time_step,
             clump.mass,
             clump.min_radius(),
+            clump.surface_radius(),
             &self.seed_material,
             e_eff,
         )?;
