@@ -14,6 +14,8 @@
 //! A cheap test first: each seed's accumulated path (a bound of how far any of its spheres has
 //! moved); the exact relative-pose bound is evaluated only when the two paths exceed the budget.
 
+use std::mem::take;
+
 use nalgebra::{Matrix3, Translation3};
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
@@ -190,75 +192,41 @@ impl World {
             .with_min_len(64)
             .map(|w| full || self.seed_block_stale(w))
             .collect();
-        if !keys_changed {
-            let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
-            if jobs.is_empty() {
-                return false;
-            }
-            let built: Vec<_> = jobs
-                .par_iter()
-                .map(|&k| self.build_seed_block(self.watch[k].key.0, self.watch[k].key.1))
-                .collect();
-            self.blocks_built += jobs.len() as u64;
-            let blocks = replace_records(&mut self.watch, &jobs, built);
-            return apply_in_place(&mut self.pairs, blocks);
-        }
-        let (kept, jobs) = plan(&self.watch, &stale, &self.seed_keys);
-        let built: Vec<(Watch, Option<PairBlock<SpherePair>>)> = jobs
-            .par_iter()
-            .map(|&(a, b)| self.build_seed_block(a, b))
-            .collect();
-        self.blocks_built += jobs.len() as u64;
-        let old = std::mem::take(&mut self.pairs);
-        let kept_blocks = keep_blocks(old, &kept);
-        let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
-        self.pairs = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
-        self.watch = merge_by_key(kept, watches, |w| w.key);
-        true
+        let (mut watch, mut blocks) = (take(&mut self.watch), take(&mut self.pairs));
+        let keys = keys_changed.then_some(&self.seed_keys[..]);
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 1, |k, old| {
+            self.build_seed_block(k, old)
+        });
+        (self.watch, self.pairs) = (watch, blocks);
+        self.blocks_built += n as u64;
+        shape
     }
 
     /// Rebuild wall blocks of seeds or walls that moved half a skin; when the candidates
     /// changed, follow them. Returns whether the block list changed shape.
     fn refresh_wall_blocks(&mut self, keys_changed: bool, wall_moved: &[bool]) -> bool {
-        use rayon::prelude::*;
         let path = &self.bodies.path;
         let stale: Vec<bool> = self
             .wall_watch
             .iter()
             .map(|w| wall_moved[w.key.0 as usize] || path[w.key.1 as usize] - w.path0 > w.budget)
             .collect();
-        if !keys_changed {
-            let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
-            if jobs.is_empty() {
-                return false;
-            }
-            let built: Vec<_> = jobs
-                .par_iter()
-                .with_min_len(16)
-                .map(|&k| self.build_wall_block(self.wall_watch[k].key.0, self.wall_watch[k].key.1))
-                .collect();
-            self.blocks_built += jobs.len() as u64;
-            let blocks = replace_records(&mut self.wall_watch, &jobs, built);
-            return apply_in_place(&mut self.wall_pairs, blocks);
-        }
-        let (kept, jobs) = plan(&self.wall_watch, &stale, &self.wall_keys);
-        let built: Vec<(Watch, Option<PairBlock<WallPair>>)> = jobs
-            .par_iter()
-            .with_min_len(16)
-            .map(|&(w, i)| self.build_wall_block(w, i))
-            .collect();
-        self.blocks_built += jobs.len() as u64;
-        let old = std::mem::take(&mut self.wall_pairs);
-        let kept_blocks = keep_blocks(old, &kept);
-        let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
-        self.wall_pairs =
-            merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
-        self.wall_watch = merge_by_key(kept, watches, |w| w.key);
-        true
+        let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
+        let keys = keys_changed.then_some(&self.wall_keys[..]);
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 16, |k, old| {
+            self.build_wall_block(k, old)
+        });
+        (self.wall_watch, self.wall_pairs) = (watch, blocks);
+        self.blocks_built += n as u64;
+        shape
     }
 
     /// The block of seeds a < b (None when no sphere pair is within the skin) and its record.
-    fn build_seed_block(&self, a: u32, b: u32) -> (Watch, Option<PairBlock<SpherePair>>) {
+    fn build_seed_block(
+        &self,
+        (a, b): (u32, u32),
+        old: Option<&PairBlock<SpherePair>>,
+    ) -> (Watch, Option<PairBlock<SpherePair>>) {
         let bd = &self.bodies;
         let (ia, ib) = (a as usize, b as usize);
         let mut local = Vec::new();
@@ -286,12 +254,15 @@ impl World {
             })
             .collect();
         pairs.sort_unstable();
-        let block = PairBlock::new((a, b), coeff, pairs, old_block(&self.pairs, (a, b)));
-        (watch, Some(block))
+        (watch, Some(PairBlock::new((a, b), coeff, pairs, old)))
     }
 
     /// The block of wall `w` and seed `i` and its record.
-    fn build_wall_block(&self, w: u32, i: u32) -> (Watch, Option<PairBlock<WallPair>>) {
+    fn build_wall_block(
+        &self,
+        (w, i): (u32, u32),
+        old: Option<&PairBlock<WallPair>>,
+    ) -> (Watch, Option<PairBlock<WallPair>>) {
         let watch = Watch {
             key: (w, i),
             rot: Matrix3::identity(),
@@ -300,9 +271,7 @@ impl World {
             path0: self.bodies.path[i as usize],
         };
         let (coeff, pairs) = self.wall_pairs_of(w as usize, i as usize);
-        let block = (!pairs.is_empty()).then(|| {
-            PairBlock::new((w, i), coeff, pairs, old_block(&self.wall_pairs, (w, i)))
-        });
+        let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, old));
         (watch, block)
     }
 
@@ -432,6 +401,51 @@ impl World {
         }
         !r.events.is_empty() || had_removed
     }
+}
+
+/// Bring one kind of blocks up to date: without `keys` (candidates unchanged) the stale blocks
+/// are rebuilt in place; with them, every key without a valid record is built and lost keys are
+/// dropped. `build(key, old block)` searches one pair. Returns whether the list changed shape
+/// and how many blocks were built.
+fn refresh_blocks<T, F>(
+    watch: &mut Vec<Watch>,
+    blocks: &mut Vec<PairBlock<T>>,
+    stale: &[bool],
+    keys: Option<&[(u32, u32)]>,
+    min_len: usize,
+    build: F,
+) -> (bool, usize)
+where
+    T: Send + Sync,
+    F: Fn((u32, u32), Option<&PairBlock<T>>) -> (Watch, Option<PairBlock<T>>) + Sync,
+{
+    use rayon::prelude::*;
+    let Some(keys) = keys else {
+        let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
+        if jobs.is_empty() {
+            return (false, 0);
+        }
+        let old: &[PairBlock<T>] = blocks;
+        let built: Vec<_> = jobs
+            .par_iter()
+            .with_min_len(min_len)
+            .map(|&k| build(watch[k].key, old_block(old, watch[k].key)))
+            .collect();
+        let rebuilt = replace_records(watch, &jobs, built);
+        return (apply_in_place(blocks, rebuilt), jobs.len());
+    };
+    let (kept, jobs) = plan(watch, stale, keys);
+    let old: &[PairBlock<T>] = blocks;
+    let built: Vec<_> = jobs
+        .par_iter()
+        .with_min_len(min_len)
+        .map(|&k| build(k, old_block(old, k)))
+        .collect();
+    let kept_blocks = keep_blocks(take(blocks), &kept);
+    let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
+    *blocks = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
+    *watch = merge_by_key(kept, watches, |w| w.key);
+    (true, jobs.len())
 }
 
 /// Split the records into those kept and the keys to (re)build, after the candidates changed:
