@@ -37,8 +37,12 @@ pub(crate) struct Watch {
     shift: Vec3,
     /// How far the pair may move (relative, m) before the block must be rebuilt.
     budget: f64,
-    /// Accumulated path of a plus that of b (seed pairs), or of the seed (wall pairs), at the build.
+    /// Accumulated path of a plus that of b (seed pairs), or of the seed (wall pairs), when
+    /// `slack` was last set.
     path0: f64,
+    /// Path growth that cannot use up the budget: the budget at the build, the budget minus the
+    /// exact relative displacement after an exact check (so the cheap test serves again).
+    slack: f64,
 }
 
 impl World {
@@ -166,11 +170,13 @@ impl World {
         self.wall_keys = walls;
     }
 
-    /// Whether the block of seed pair `w` may now miss a sphere pair within the skin.
-    fn seed_block_stale(&self, w: &Watch) -> bool {
+    /// Whether the block of seed pair `w` may now miss a sphere pair within the skin; when the
+    /// exact test passes, the cheap test's baseline moves to now.
+    fn seed_block_stale(&self, w: &mut Watch) -> bool {
         let (a, b) = (w.key.0 as usize, w.key.1 as usize);
         let bd = &self.bodies;
-        if bd.path[a] + bd.path[b] - w.path0 <= w.budget {
+        let path = bd.path[a] + bd.path[b];
+        if path - w.path0 <= w.slack {
             return false;
         }
         let ra_t = bd.rot[a].transpose();
@@ -179,20 +185,26 @@ impl World {
         let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
         // a point at distance rho turned by angle t moves 2 rho sin(t/2) = rho |R - R0|_F / sqrt 2
         let turn = (rot - w.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
-        (shift - w.shift).norm() + rho * turn > w.budget
+        let moved = (shift - w.shift).norm() + rho * turn;
+        if moved > w.budget {
+            return true;
+        }
+        w.path0 = path;
+        w.slack = w.budget - moved;
+        false
     }
 
     /// Rebuild stale seed blocks; when the candidates changed, also build those of new candidates
     /// and drop those of lost ones. Returns whether the block list changed shape.
     fn refresh_seed_blocks(&mut self, full: bool, keys_changed: bool) -> bool {
         use rayon::prelude::*;
-        let stale: Vec<bool> = self
-            .watch
-            .par_iter()
+        let mut watch = take(&mut self.watch);
+        let stale: Vec<bool> = watch
+            .par_iter_mut()
             .with_min_len(64)
             .map(|w| full || self.seed_block_stale(w))
             .collect();
-        let (mut watch, mut blocks) = (take(&mut self.watch), take(&mut self.pairs));
+        let mut blocks = take(&mut self.pairs);
         let keys = keys_changed.then_some(&self.seed_keys[..]);
         let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 1, |k, old| {
             self.build_seed_block(k, old)
@@ -238,6 +250,7 @@ impl World {
             shift: ra_t * (bd.pos[ib] - bd.pos[ia]),
             budget: gap,
             path0: bd.path[ia] + bd.path[ib],
+            slack: gap,
         };
         if local.is_empty() {
             return (watch, None);
@@ -269,6 +282,7 @@ impl World {
             shift: Vec3::zeros(),
             budget: 0.5 * self.skin,
             path0: self.bodies.path[i as usize],
+            slack: 0.5 * self.skin,
         };
         let (coeff, pairs) = self.wall_pairs_of(w as usize, i as usize);
         let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, old));
