@@ -3,7 +3,9 @@
 //! the blow-up checks.
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
-use crate::contact::neighbours::{BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair};
+use crate::contact::neighbours::{
+    BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
+};
 use crate::error::{Error, Result};
 use crate::integrate;
 use crate::material::PairCoefficients;
@@ -180,9 +182,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     let mut t = BlockTotal::default();
     let b = c.bodies;
     let (a, bb) = (blk.key.0 as usize, blk.key.1 as usize);
-    let ra_t = b.rot[a].transpose();
-    let rel = ra_t * b.rot[bb];
-    let shift = ra_t * (b.pos[bb] - b.pos[a]);
+    let (rel, shift) = b.relative_pose(a, bb);
     let coeffs = &c.coeffs[blk.coeff as usize];
     let m_eff = reduced(b.mass[a], b.mass[bb]);
     let (inertia_a, inertia_b) = (

@@ -76,7 +76,10 @@ impl ClumpModel {
 
     /// The seed's own surface scale for clump-level contact (m): its smallest half extent.
     pub fn surface_radius(&self) -> f64 {
-        self.half_extents().iter().cloned().fold(f64::INFINITY, f64::min)
+        self.half_extents()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Half extents of the body-frame axis-aligned box enclosing all spheres (m).

@@ -149,13 +149,10 @@ impl Incidence {
     /// The incidence of `n` bodies in blocks keyed (a, b) (`both`) or (wall, body) (not `both`).
     pub fn of<T>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
         let mut starts = vec![0u32; n + 1];
+        // (body, side): a seed block has both bodies, a wall block only its seed (side 0)
         let sides = |b: &PairBlock<T>| {
-            let pair = [(b.key.0, 0u32), (b.key.1, 1)];
-            if both {
-                pair.into_iter().take(2)
-            } else {
-                [(b.key.1, 0u32), (0, 0)].into_iter().take(1)
-            }
+            let first = if both { b.key.0 } else { b.key.1 };
+            std::iter::once((first, 0u32)).chain(both.then_some((b.key.1, 1)))
         };
         for b in blocks {
             for (body, _) in sides(b) {

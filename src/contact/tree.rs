@@ -283,7 +283,10 @@ mod tests {
         assert!(!want.is_empty());
         assert_eq!(got, want);
         // the bound is a true lower bound of the unlisted gaps, and not a vacuous one
-        assert!(bound >= skin && bound <= gap + 1e-12, "bound {bound} gap {gap}");
+        assert!(
+            bound >= skin && bound <= gap + 1e-12,
+            "bound {bound} gap {gap}"
+        );
     }
 
     #[test]

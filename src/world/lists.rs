@@ -135,7 +135,8 @@ impl World {
         if walls {
             self.wall_incidence = Incidence::of(&self.wall_pairs, n, false);
         }
-        self.fresh = vec![false; n];
+        fresh.fill(false);
+        self.fresh = fresh;
         if self.blocks_built > built_before {
             self.rebuilds += 1;
         }
@@ -179,9 +180,7 @@ impl World {
         if path - w.path0 <= w.slack {
             return false;
         }
-        let ra_t = bd.rot[a].transpose();
-        let rot = ra_t * bd.rot[b];
-        let shift = ra_t * (bd.pos[b] - bd.pos[a]);
+        let (rot, shift) = bd.relative_pose(a, b);
         let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
         // a point at distance rho turned by angle t moves 2 rho sin(t/2) = rho |R - R0|_F / sqrt 2
         let turn = (rot - w.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
@@ -243,11 +242,11 @@ impl World {
         let (ia, ib) = (a as usize, b as usize);
         let mut local = Vec::new();
         let gap = sphere_pairs_within(&self.view(ia), &self.view(ib), self.skin, &mut local);
-        let ra_t = bd.rot[ia].transpose();
+        let (rot, shift) = bd.relative_pose(ia, ib);
         let watch = Watch {
             key: (a, b),
-            rot: ra_t * bd.rot[ib],
-            shift: ra_t * (bd.pos[ib] - bd.pos[ia]),
+            rot,
+            shift,
             budget: gap,
             path0: bd.path[ia] + bd.path[ib],
             slack: gap,
@@ -315,7 +314,10 @@ impl World {
             |c, r| near(&(pos + rot * c), r),
             |k| {
                 let x = pos + rot * self.sphere_centers[first + k as usize];
-                if wall.hit(pose, &x, self.sphere_radii[first + k as usize], reach).is_some() {
+                if wall
+                    .hit(pose, &x, self.sphere_radii[first + k as usize], reach)
+                    .is_some()
+                {
                     found.push(k);
                 }
             },
@@ -457,7 +459,9 @@ where
         .collect();
     let kept_blocks = keep_blocks(take(blocks), &kept);
     let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
-    *blocks = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| b.key);
+    *blocks = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| {
+        b.key
+    });
     *watch = merge_by_key(kept, watches, |w| w.key);
     (true, jobs.len())
 }

@@ -23,8 +23,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
-use crate::contact::tree::SphereTree;
 use crate::contact::neighbours::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
+use crate::contact::tree::SphereTree;
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
@@ -136,6 +136,15 @@ pub struct Bodies {
     pub handle: Vec<RigidBodyHandle>,
     /// The Rapier compound collider.
     pub collider: Vec<ColliderHandle>,
+}
+
+impl Bodies {
+    /// Pose of body b in body a's frame: x_a = rot x_b + shift.
+    #[inline]
+    pub fn relative_pose(&self, a: usize, b: usize) -> (Matrix3<f64>, Vec3) {
+        let ra_t = self.rot[a].transpose();
+        (ra_t * self.rot[b], ra_t * (self.pos[b] - self.pos[a]))
+    }
 }
 
 /// Who owns a Rapier collider.
@@ -652,4 +661,3 @@ impl World {
         &self.rapier.bodies
     }
 }
-
