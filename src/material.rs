@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::clump::model::ClumpModel;
+use crate::clump::stiffness::{stiffest_pair_contact, stiffest_plate_contact, tangential_ratio};
 use crate::contact::law;
 use crate::error::{check_non_negative, check_positive, check_range, Result};
 
@@ -242,11 +244,10 @@ mod tests {
 pub enum TimeStepRule {
     /// `fraction` of the Rayleigh time step of the smallest sphere (the paper: 25 %).
     Rayleigh,
-    /// `fraction` of the Hertz contact duration of the clump's own mass on its stiffest partner at
-    /// `impact_speed`, with the seed's own surface (its smallest half extent) as the contact
-    /// radius: a sphere inside a clump never vibrates on its own, the body does, and a fine
-    /// clump's touching spheres act together like the smooth seed. The same step for every
-    /// sphere count.
+    /// `fraction` of the clump's own contact time at `impact_speed`: the body (translation and
+    /// rotation) on the springs of the surface spheres that touch a plate or another seed at once
+    /// (`clump::stiffness`, the stiffest of many directions). A sphere inside a clump never
+    /// vibrates on its own, the body does; a fine clump's many touching spheres stiffen it.
     ClumpHertz,
     /// `fixed` seconds.
     Fixed,
@@ -282,34 +283,42 @@ impl Default for TimeStepConfig {
     }
 }
 
-/// Fraction of the clump Hertz contact duration above which a step is refused (unless forced):
-/// Verlet is stable below 2/omega ~ 0.64 t_c for one contact; several sphere contacts of one
-/// body pair act in parallel and raise omega, so one tenth keeps a wide margin.
-pub const STABILITY_FRACTION: f64 = 0.1;
+/// Fraction of the clump's contact time (`clump::stiffness`) above which a step is refused
+/// (unless forced). Undamped Verlet is stable below 2/omega_max = 0.50 of that time; measured on
+/// the 450-seed pile (session 2), steps of 0.19-0.28 of it ran at 368-2823 spheres and 0.37
+/// blew up at 9772, so the limit is 0.3.
+pub const STABILITY_FRACTION: f64 = 0.3;
 
-/// The time step of `cfg` and the stability estimate, for a clump of `mass` with smallest
-/// sphere radius `min_radius` and surface radius `surface_radius` (smallest half extent) of
-/// material `m` meeting a partner with equivalent modulus `youngs_eff`.
+/// The clump's contact time (s): the shorter of its stiffest plate contact (partner modulus
+/// `youngs_eff`) and its stiffest contact with another seed of material `m` (both bodies free),
+/// at `speed`; see `clump::stiffness`.
+pub fn clump_contact_time(clump: &ClumpModel, m: &Material, youngs_eff: f64, speed: f64) -> f64 {
+    let kt = tangential_ratio(m.poisson_ratio);
+    let seed_seed = 1.0 / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs());
+    let plate = stiffest_plate_contact(clump, youngs_eff, kt, speed).contact_time;
+    plate.min(stiffest_pair_contact(clump, seed_seed, kt, speed).contact_time)
+}
+
+/// The time step of `cfg` and the stability estimate, for `clump` of material `m` meeting a
+/// wall with equivalent modulus `youngs_eff`. Both use the clump's contact time
+/// (`clump_contact_time`), which counts the spheres that touch at once.
 pub fn choose_time_step(
     cfg: &TimeStepConfig,
-    mass: f64,
-    min_radius: f64,
-    surface_radius: f64,
+    clump: &ClumpModel,
     m: &Material,
     youngs_eff: f64,
 ) -> Result<(f64, f64)> {
     check_positive("time_step.impact_speed", cfg.impact_speed)?;
-    let t_c = hertz_contact_time(mass, min_radius, youngs_eff, cfg.impact_speed);
+    let t_c = clump_contact_time(clump, m, youngs_eff, cfg.impact_speed);
     let stable = STABILITY_FRACTION * t_c;
     let dt = match cfg.rule {
         TimeStepRule::Rayleigh => {
             check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
-            cfg.fraction * rayleigh_time_step(min_radius, m)
+            cfg.fraction * rayleigh_time_step(clump.min_radius(), m)
         }
         TimeStepRule::ClumpHertz => {
             check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
-            let r = surface_radius.max(min_radius);
-            cfg.fraction * hertz_contact_time(mass, r, youngs_eff, cfg.impact_speed)
+            cfg.fraction * t_c
         }
         TimeStepRule::Fixed => {
             check_positive("time_step.fixed", cfg.fixed)?;
@@ -320,7 +329,7 @@ pub fn choose_time_step(
         return Err(crate::Error::OutOfRange {
             field: "time_step".into(),
             value: format!("{dt:e} s"),
-            range: format!("<= {stable:e} s (stability estimate: {STABILITY_FRACTION} of the clump's Hertz contact time; set time_step.force = true to accept)"),
+            range: format!("<= {stable:e} s (stability estimate: {STABILITY_FRACTION} of the clump's contact time on its touching spheres; set time_step.force = true to accept)"),
         });
     }
     Ok((dt, stable))

@@ -9,6 +9,7 @@ pub mod mass;
 pub mod model;
 pub mod peanut;
 pub mod picture;
+pub mod stiffness;
 
 pub use build::{build_clump, BuildOptions, BuiltClump, ClumpReport, MassSpec};
 pub use fill::{fill, FillOptions, Filling};

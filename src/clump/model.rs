@@ -74,14 +74,6 @@ impl ClumpModel {
             .fold(0.0, f64::max)
     }
 
-    /// The seed's own surface scale for clump-level contact (m): its smallest half extent.
-    pub fn surface_radius(&self) -> f64 {
-        self.half_extents()
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min)
-    }
-
     /// Half extents of the body-frame axis-aligned box enclosing all spheres (m).
     pub fn half_extents(&self) -> [f64; 3] {
         let mut h = [0.0f64; 3];

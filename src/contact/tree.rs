@@ -55,6 +55,16 @@ impl SphereTree {
         self.items.len()
     }
 
+    /// Centre of sphere `i` (body frame).
+    pub fn center(&self, i: u32) -> Vec3 {
+        self.centers[i as usize]
+    }
+
+    /// Radius of sphere `i`.
+    pub fn radius(&self, i: u32) -> f64 {
+        self.radii[i as usize]
+    }
+
     /// Whether the tree holds no sphere.
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()

@@ -275,7 +275,7 @@ pub enum Phase {
     Fill,
     /// Cylinder rising.
     Lift,
-    /// Pile coming to rest.
+    /// Pile coming to rest: after the lift, or once the rising rim is above every seed.
     Settle,
 }
 
@@ -320,14 +320,7 @@ pub fn build_world_mixed(
         cfg.contact.attractive,
     )
     .youngs_eff;
-    let (dt, stable) = choose_time_step(
-        &cfg.time_step,
-        clump.mass,
-        clump.min_radius(),
-        clump.surface_radius(),
-        &cfg.seed_material,
-        youngs_eff,
-    )?;
+    let (dt, stable) = choose_time_step(&cfg.time_step, clump, &cfg.seed_material, youngs_eff)?;
     let skin = cfg.skin_fraction * clump.min_radius();
     let mut w = World::new(dt, skin, cfg.contact)?;
     let seed_name = cfg.seed_material.name.clone();
@@ -384,6 +377,14 @@ fn remove_lost(w: &mut World, plate_half: f64) -> usize {
         w.remove_seed(i);
     }
     lost.len()
+}
+
+/// Height of the highest seed's bounding sphere top (m): once the lifted cylinder's rim is
+/// above it, the rest of the lift touches nothing and the pile may be declared at rest.
+fn pile_top(w: &World) -> f64 {
+    w.alive_seeds()
+        .map(|i| w.bodies.pos[i].z + w.seed_types[w.bodies.seed_type[i] as usize].bounding_radius)
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// The pile as the measurement sees it: every surface sphere of every seed.
@@ -496,7 +497,8 @@ pub fn run_repose_mixed(
                 }
             }
             Phase::Lift => {
-                if w.time >= lift_start + lift_time {
+                let rim = cfg.cylinder.lift_speed * (w.time - lift_start);
+                if w.time >= lift_start + lift_time || rim > pile_top(&w) + w.skin {
                     phase = Phase::Settle;
                 }
             }

@@ -464,14 +464,7 @@ pub fn build(cfg: &SeederConfig, mesh_dir: &Path) -> Result<(Simulation, SeederP
         cfg.contact.attractive,
     )
     .youngs_eff;
-    let (dt, _) = choose_time_step(
-        &cfg.time_step,
-        clump.mass,
-        clump.min_radius(),
-        clump.surface_radius(),
-        &cfg.seed_material,
-        youngs_eff,
-    )?;
+    let (dt, _) = choose_time_step(&cfg.time_step, &clump, &cfg.seed_material, youngs_eff)?;
     let mut sim = Simulation::new(SimulationConfig {
         domain: cfg.domain(),
         time_step: dt,

@@ -275,21 +275,24 @@ impl World {
         (w, i): (u32, u32),
         old: Option<&PairBlock<WallPair>>,
     ) -> (Watch, Option<PairBlock<WallPair>>) {
+        let (coeff, pairs, budget) = self.wall_pairs_of(w as usize, i as usize);
         let watch = Watch {
             key: (w, i),
             rot: Matrix3::identity(),
             shift: Vec3::zeros(),
-            budget: 0.5 * self.skin,
+            budget,
             path0: self.bodies.path[i as usize],
-            slack: 0.5 * self.skin,
+            slack: budget,
         };
-        let (coeff, pairs) = self.wall_pairs_of(w as usize, i as usize);
         let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, old));
         (watch, block)
     }
 
-    /// The material-pair index and the sphere-wall pairs of seed `i` and wall `w` within the skin.
-    fn wall_pairs_of(&self, w: usize, i: usize) -> (u32, Vec<WallPair>) {
+    /// The material-pair index and the sphere-wall pairs of seed `i` and wall `w` within the skin,
+    /// and how far the seed may move before they must be searched again: half a skin, or, for a
+    /// seed whose bounding sphere is clear of a plane or cylinder by a further b (up to 64 skins),
+    /// b plus half a skin.
+    fn wall_pairs_of(&self, w: usize, i: usize) -> (u32, Vec<WallPair>, f64) {
         let wall = &self.walls[w];
         let pose = &self.wall_pose[w];
         let t = &self.seed_types[self.bodies.seed_type[i] as usize];
@@ -305,8 +308,14 @@ impl World {
             WallShape::CylinderInner { .. } => wall.hit(pose, x, r, reach).is_some(),
         };
         let coeff = (t.material * self.materials.len() + wall.material) as u32;
+        let half = 0.5 * self.skin;
         if !near(&pos, t.bounding_radius) {
-            return (coeff, Vec::new());
+            // `near` grows with the radius for planes and cylinders (a distance test)
+            let clear = (0..=6)
+                .map(|k| self.skin * (1u32 << k) as f64)
+                .take_while(|b| !near(&pos, t.bounding_radius + b))
+                .last();
+            return (coeff, Vec::new(), clear.map_or(half, |b| b + half));
         }
         let first = t.first_sphere;
         let mut found = Vec::new();
@@ -329,7 +338,7 @@ impl World {
                 sphere: (first + k as usize) as u32,
             })
             .collect();
-        (coeff, pairs)
+        (coeff, pairs, half)
     }
 
     /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current

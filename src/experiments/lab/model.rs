@@ -186,14 +186,7 @@ impl LabModel {
             self.contact.attractive,
         )
         .youngs_eff;
-        let (dt, _) = choose_time_step(
-            &self.time_step,
-            clump.mass,
-            clump.min_radius(),
-            clump.surface_radius(),
-            &self.seed_material,
-            e_eff,
-        )?;
+        let (dt, _) = choose_time_step(&self.time_step, clump, &self.seed_material, e_eff)?;
         let mut w = World::new(dt, 0.5 * clump.min_radius(), self.contact)?;
         w.add_material(self.seed_material.clone())?;
         w.add_material(self.steel.clone())?;
