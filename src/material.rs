@@ -3,7 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::clump::model::ClumpModel;
-use crate::clump::stiffness::{stiffest_pair_contact, stiffest_plate_contact, tangential_ratio};
+use crate::clump::stiffness::{
+    stiffest_pair_contact, stiffest_plate_contact, tangential_ratio, Probe,
+};
 use crate::contact::law;
 use crate::error::{check_non_negative, check_positive, check_range, Result};
 
@@ -295,8 +297,13 @@ pub const STABILITY_FRACTION: f64 = 0.3;
 pub fn clump_contact_time(clump: &ClumpModel, m: &Material, youngs_eff: f64, speed: f64) -> f64 {
     let kt = tangential_ratio(m.poisson_ratio);
     let seed_seed = 1.0 / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs());
-    let plate = stiffest_plate_contact(clump, youngs_eff, kt, speed).contact_time;
-    plate.min(stiffest_pair_contact(clump, seed_seed, kt, speed).contact_time)
+    let probe = |youngs_eff| Probe {
+        youngs_eff,
+        kt_ratio: kt,
+        speed,
+    };
+    let plate = stiffest_plate_contact(clump, &probe(youngs_eff)).contact_time;
+    plate.min(stiffest_pair_contact(clump, &probe(seed_seed)).contact_time)
 }
 
 /// The time step of `cfg` and the stability estimate, for `clump` of material `m` meeting a

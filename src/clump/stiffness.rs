@@ -11,9 +11,22 @@ use super::model::{ClumpModel, ClumpSphere};
 use crate::contact::tree::SphereTree;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SymmetricEigen, Vector3};
 
-/// The clump pressed onto a plate along one direction, at the depth that stores an impact's energy.
+/// What a probe presses with: the partner's equivalent modulus, the tangential stiffness ratio
+/// and the impact speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlateContact {
+pub struct Probe {
+    /// Equivalent Young's modulus E* of the contact (Pa).
+    pub youngs_eff: f64,
+    /// Tangential over normal spring stiffness (`tangential_ratio`); 0 for normal springs only.
+    pub kt_ratio: f64,
+    /// Impact speed (m/s) whose kinetic energy the contact stores.
+    pub speed: f64,
+}
+
+/// The clump pressed onto a plate or another seed along one direction, at the depth that stores
+/// an impact's energy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProbeContact {
     /// Body-frame direction from the centre of mass towards the plate (unit).
     pub direction: [f64; 3],
     /// Plate displacement beyond first touch at which the impact's energy is stored (m).
@@ -126,8 +139,8 @@ fn probe_result(
     overlap: f64,
     springs: &[Spring],
     omega_max: f64,
-) -> PlateContact {
-    PlateContact {
+) -> ProbeContact {
+    ProbeContact {
         direction,
         overlap,
         stiffness: springs.iter().map(|s| s.stiffness).sum(),
@@ -157,13 +170,12 @@ fn depth_for_energy(mut hi: f64, target: f64, energy: impl Fn(f64) -> f64) -> f6
 /// The clump pressed onto a rigid plate of equivalent modulus `youngs_eff` (Pa) along body-frame
 /// unit `direction` until it has stored the kinetic energy of its own mass at `speed` (m/s);
 /// tangential springs are `kt_ratio` times the normal ones (`tangential_ratio`).
-pub fn plate_contact(
-    clump: &ClumpModel,
-    youngs_eff: f64,
-    kt_ratio: f64,
-    speed: f64,
-    direction: [f64; 3],
-) -> PlateContact {
+pub fn plate_contact(clump: &ClumpModel, probe: &Probe, direction: [f64; 3]) -> ProbeContact {
+    let Probe {
+        youngs_eff,
+        kt_ratio,
+        speed,
+    } = *probe;
     let n = Vector3::from(direction);
     let reach = |s: &ClumpSphere| Vector3::from(s.center).dot(&n) + s.radius;
     let front = clump
@@ -203,11 +215,14 @@ pub fn plate_contact(
 pub fn pair_contact(
     clump: &ClumpModel,
     tree: &SphereTree,
-    youngs_eff: f64,
-    kt_ratio: f64,
-    speed: f64,
+    probe: &Probe,
     direction: [f64; 3],
-) -> PlateContact {
+) -> ProbeContact {
+    let Probe {
+        youngs_eff,
+        kt_ratio,
+        speed,
+    } = *probe;
     let n = Vector3::from(direction);
     let (t1, _) = tangents(&n);
     let rot = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(t1), std::f64::consts::PI)
@@ -303,42 +318,26 @@ fn probe_directions(n: usize) -> impl Iterator<Item = [f64; 3]> {
 }
 
 /// The stiffest of `probes` (the shortest contact time).
-fn stiffest(probes: impl Iterator<Item = PlateContact>) -> PlateContact {
+fn stiffest(probes: impl Iterator<Item = ProbeContact>) -> ProbeContact {
     probes
         .min_by(|a, b| a.contact_time.total_cmp(&b.contact_time))
         .expect("at least one direction")
 }
 
 /// The stiffest plate contact of `clump` over `PROBE_DIRECTIONS` directions and the six body axes.
-pub fn stiffest_plate_contact(
-    clump: &ClumpModel,
-    youngs_eff: f64,
-    kt_ratio: f64,
-    speed: f64,
-) -> PlateContact {
-    stiffest(
-        probe_directions(PROBE_DIRECTIONS)
-            .map(|d| plate_contact(clump, youngs_eff, kt_ratio, speed, d)),
-    )
+pub fn stiffest_plate_contact(clump: &ClumpModel, probe: &Probe) -> ProbeContact {
+    stiffest(probe_directions(PROBE_DIRECTIONS).map(|d| plate_contact(clump, probe, d)))
 }
 
 /// The stiffest seed-seed contact of `clump` with itself over `PAIR_PROBE_DIRECTIONS` directions
 /// and the six body axes.
-pub fn stiffest_pair_contact(
-    clump: &ClumpModel,
-    youngs_eff: f64,
-    kt_ratio: f64,
-    speed: f64,
-) -> PlateContact {
+pub fn stiffest_pair_contact(clump: &ClumpModel, probe: &Probe) -> ProbeContact {
     let (centers, radii): (Vec<Vector3<f64>>, Vec<f64>) = clump
         .surface_spheres()
         .map(|s| (Vector3::from(s.center), s.radius))
         .unzip();
     let tree = SphereTree::new(&centers, &radii);
-    stiffest(
-        probe_directions(PAIR_PROBE_DIRECTIONS)
-            .map(|d| pair_contact(clump, &tree, youngs_eff, kt_ratio, speed, d)),
-    )
+    stiffest(probe_directions(PAIR_PROBE_DIRECTIONS).map(|d| pair_contact(clump, &tree, probe, d)))
 }
 
 /// Number of probe directions for the seed-seed probe (each a tree search and a 12x12 eigenproblem).
@@ -353,7 +352,15 @@ mod tests {
     fn one_sphere_gives_the_hertz_contact_time() {
         let c = ClumpModel::single_sphere(4.0e-3, 1390.0);
         let e = 1.0e7;
-        let p = plate_contact(&c, e, 0.0, 2.0, [0.0, 0.0, 1.0]);
+        let p = plate_contact(
+            &c,
+            &Probe {
+                youngs_eff: e,
+                kt_ratio: 0.0,
+                speed: 2.0,
+            },
+            [0.0, 0.0, 1.0],
+        );
         let t = hertz_contact_time(c.mass, 4.0e-3, e, 2.0);
         assert!(
             (p.contact_time / t - 1.0).abs() < 1e-9,
@@ -382,7 +389,15 @@ mod tests {
             })
             .collect();
         c.principal_inertia = [1e30; 3]; // translation only: the square's rocking is stiffer
-        let p = plate_contact(&c, 1.0e7, 0.0, 2.0, [0.0, 0.0, -1.0]);
+        let p = plate_contact(
+            &c,
+            &Probe {
+                youngs_eff: 1.0e7,
+                kt_ratio: 0.0,
+                speed: 2.0,
+            },
+            [0.0, 0.0, -1.0],
+        );
         let one = hertz_contact_time(c.mass, r, 1.0e7, 2.0);
         assert_eq!(p.spheres_touching, 4);
         assert!(
@@ -393,19 +408,41 @@ mod tests {
     }
 
     #[test]
-    fn finer_shipped_clumps_are_stiffer_on_a_plate() {
+    fn finer_shipped_clumps_are_stiffer_on_a_plate_and_on_each_other() {
         // Seed-steel E* of the paper's peanut (G 6 MPa, nu 0.4) on steel: ~1.9e7 Pa.
         let e = 1.9e7;
-        let mut last = f64::INFINITY;
+        let (mut last, mut last_pair) = (f64::INFINITY, f64::INFINITY);
         for n in [368, 1176, 9772] {
             let path = format!(
                 "{}/assets/clumps/peanut-{n}.csv",
                 env!("CARGO_MANIFEST_DIR")
             );
             let c = crate::clump::read_model(std::path::Path::new(&path), None).unwrap();
-            let p = stiffest_plate_contact(&c, e, tangential_ratio(0.4), 2.0);
-            let normal_only = stiffest_plate_contact(&c, e, 0.0, 2.0).contact_time;
-            let pair = stiffest_pair_contact(&c, 0.5 * e, tangential_ratio(0.4), 2.0);
+            let p = stiffest_plate_contact(
+                &c,
+                &Probe {
+                    youngs_eff: e,
+                    kt_ratio: tangential_ratio(0.4),
+                    speed: 2.0,
+                },
+            );
+            let normal_only = stiffest_plate_contact(
+                &c,
+                &Probe {
+                    youngs_eff: e,
+                    kt_ratio: 0.0,
+                    speed: 2.0,
+                },
+            )
+            .contact_time;
+            let pair = stiffest_pair_contact(
+                &c,
+                &Probe {
+                    youngs_eff: 0.5 * e,
+                    kt_ratio: tangential_ratio(0.4),
+                    speed: 2.0,
+                },
+            );
             println!(
                 "  pair: {} sphere pairs, overlap {:.3} mm, t_c {:.3e} s",
                 pair.spheres_touching,
@@ -427,6 +464,12 @@ mod tests {
                 p.contact_time
             );
             last = p.contact_time;
+            assert!(
+                pair.contact_time < last_pair,
+                "peanut-{n} pair: {} not below {last_pair}",
+                pair.contact_time
+            );
+            last_pair = pair.contact_time;
         }
     }
 
@@ -437,7 +480,15 @@ mod tests {
         let r = 4.0e-3;
         let c = ClumpModel::single_sphere(r, 1390.0);
         let (e, ratio) = (1.0e7, tangential_ratio(0.4));
-        let p = plate_contact(&c, e, ratio, 2.0, [0.0, 0.0, 1.0]);
+        let p = plate_contact(
+            &c,
+            &Probe {
+                youngs_eff: e,
+                kt_ratio: ratio,
+                speed: 2.0,
+            },
+            [0.0, 0.0, 1.0],
+        );
         let lever = r - 0.5 * p.overlap;
         let w2 = ratio * p.stiffness * (1.0 / c.mass + lever * lever / c.principal_inertia[0]);
         assert!(
@@ -455,7 +506,16 @@ mod tests {
         let c = ClumpModel::single_sphere(r, 1390.0);
         let (centers, radii) = (vec![Vector3::zeros()], vec![r]);
         let tree = SphereTree::new(&centers, &radii);
-        let p = pair_contact(&c, &tree, 1.0e7, 0.0, 2.0, [0.0, 1.0, 0.0]);
+        let p = pair_contact(
+            &c,
+            &tree,
+            &Probe {
+                youngs_eff: 1.0e7,
+                kt_ratio: 0.0,
+                speed: 2.0,
+            },
+            [0.0, 1.0, 0.0],
+        );
         let t = hertz_contact_time(0.5 * c.mass, 0.5 * r, 1.0e7, 2.0);
         assert_eq!(p.spheres_touching, 1);
         assert!(
