@@ -4,7 +4,7 @@
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::contact::neighbours::{
-    BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
+    pairs_that_may_touch, BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{Error, Result};
 use crate::integrate;
@@ -177,7 +177,8 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
 }
 
 /// The sphere pairs of one body pair (a < b), summed. Each listed pair is first tested in a's
-/// frame (one rotation per pair); only touching pairs go on to the contact law.
+/// frame in f32 (`pairs_that_may_touch`), the few kept again in f64; only touching pairs go on
+/// to the contact law.
 fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     let mut t = BlockTotal::default();
     let b = c.bodies;
@@ -190,7 +191,8 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         c.types[b.seed_type[bb] as usize].min_inertia,
     );
     let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
-    for (k, p) in blk.pairs.iter().enumerate() {
+    for k in pairs_that_may_touch(&blk.cull, &rel, &shift) {
+        let p = &blk.pairs[k];
         let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
         let (ca, cb) = (c.centers[p.sa as usize], c.centers[p.sb as usize]);
         let d_local = ca - (rel * cb + shift);
