@@ -376,6 +376,7 @@ where
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
     let worker = || -> Result<()> {
+        let pool = worker_pool(config.threads)?;
         while !stopped() {
             let i = next.fetch_add(1, Ordering::SeqCst);
             let Some(&(point, replicate)) = todo.get(i) else {
@@ -384,7 +385,7 @@ where
             let seed = run_seed(config.seed, point.run, replicate);
             let t0 = Instant::now();
             let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                f(point, replicate, seed)
+                pool.install(|| f(point, replicate, seed))
             }));
             let result = match out {
                 Ok(Ok(resp)) => order_responses(&resp, &config.responses),
@@ -462,6 +463,16 @@ where
         complete,
         notes,
     })
+}
+
+/// A rayon pool of its own for one of `runs_at_a_time` campaign workers, with its share of the
+/// cores: one run's parallel loops never queue behind another run's in a shared pool.
+fn worker_pool(runs_at_a_time: usize) -> Result<rayon::ThreadPool> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    rayon::ThreadPoolBuilder::new()
+        .num_threads((cores / runs_at_a_time.max(1)).max(1))
+        .build()
+        .map_err(|e| Error::invalid(format!("campaign thread pool: {e}")))
 }
 
 /// The responses in the campaign's order; error when one is missing or extra.
