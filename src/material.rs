@@ -168,6 +168,12 @@ pub struct PairCoefficients {
     pub clamp_attractive: bool,
 }
 
+/// Equivalent Young's modulus E* = 1 / ((1 - v1^2)/E1 + (1 - v2^2)/E2) of two materials (Eq 4).
+pub fn youngs_eff(m1: &Material, m2: &Material) -> f64 {
+    let (n1, n2) = (m1.poisson_ratio, m2.poisson_ratio);
+    1.0 / ((1.0 - n1 * n1) / m1.youngs() + (1.0 - n2 * n2) / m2.youngs())
+}
+
 impl PairCoefficients {
     /// The coefficients of materials `m1`, `m2` with interaction `it` under the `attractive` rule.
     pub fn new(
@@ -178,7 +184,7 @@ impl PairCoefficients {
     ) -> Self {
         let (e1, e2) = (m1.youngs(), m2.youngs());
         let (n1, n2) = (m1.poisson_ratio, m2.poisson_ratio);
-        let youngs_eff = 1.0 / ((1.0 - n1 * n1) / e1 + (1.0 - n2 * n2) / e2);
+        let youngs_eff = youngs_eff(m1, m2);
         let shear_eff =
             1.0 / (2.0 * (2.0 - n1) * (1.0 + n1) / e1 + 2.0 * (2.0 - n2) * (1.0 + n2) / e2);
         let clamp = attractive == AttractiveForce::Clamp;
@@ -296,7 +302,7 @@ pub const STABILITY_FRACTION: f64 = 0.3;
 /// at `speed`; see `clump::stiffness`.
 pub fn clump_contact_time(clump: &ClumpModel, m: &Material, youngs_eff: f64, speed: f64) -> f64 {
     let kt = tangential_ratio(m.poisson_ratio);
-    let seed_seed = 1.0 / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio) / m.youngs());
+    let seed_seed = self::youngs_eff(m, m);
     let probe = |youngs_eff| Probe {
         youngs_eff,
         kt_ratio: kt,

@@ -8,6 +8,7 @@
 //! there. The stiffest of many directions sets the clump's contact time.
 
 use super::model::{ClumpModel, ClumpSphere};
+use crate::contact::law::reduced;
 use crate::contact::tree::SphereTree;
 use nalgebra::{DMatrix, DVector, Matrix3, Rotation3, SymmetricEigen, Vector3};
 
@@ -286,11 +287,6 @@ pub fn pair_contact(
         &springs,
         omega_max(clump, &springs, kt_ratio, Some(partner)),
     )
-}
-
-/// r1 r2 / (r1 + r2).
-fn reduced(a: f64, b: f64) -> f64 {
-    a * b / (a + b)
 }
 
 /// `n` unit directions spread evenly over the sphere (Fibonacci lattice), deterministic.
