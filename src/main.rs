@@ -31,6 +31,8 @@ enum Command {
     Synth(cli::synth::Args),
     /// Find the effect the calibrated model lacks in measured data; report before/after.
     Diagnose(cli::diagnose::Args),
+    /// How strongly each effect and base parameter moves each observable of a plan.
+    Identify(cli::identify::Args),
 }
 
 fn main() {
@@ -44,6 +46,7 @@ fn main() {
         Command::Calibrate(a) => cli::calibrate::run(a),
         Command::Synth(a) => cli::synth::run(a),
         Command::Diagnose(a) => cli::diagnose::run(a),
+        Command::Identify(a) => cli::identify::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

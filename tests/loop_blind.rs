@@ -1,4 +1,5 @@
-//! Blind test on the cheap plan: synthetic data with a hidden effect, diagnosed. The shared
+//! Blind test on the cheap plan: synthetic data with each hidden effect of the library, and
+//! with none, diagnosed: the right one is named and the error falls. The shared
 //! simulations (declared model, parameter steps, effects at their reference) run once for
 //! all tests of this file (one cached simulator).
 
@@ -77,6 +78,30 @@ fn finds_restitution() {
 #[test]
 fn finds_sphere_count() {
     named_and_error_falls("sphere_count", 3, false);
+}
+
+/// A spread of seed sizes is found (the caliper sample).
+#[test]
+fn finds_size_distribution() {
+    named_and_error_falls("size_distribution", 5, false);
+}
+
+/// The centre-of-mass lever arm is found (the two-seed roller).
+#[test]
+fn finds_rolling_lever_arm() {
+    named_and_error_falls("rolling_lever_arm", 6, false);
+}
+
+/// The elastic-plastic rolling model is found (tilted drops on a plate of seeds).
+#[test]
+fn finds_rolling_model() {
+    named_and_error_falls("rolling_model", 7, false);
+}
+
+/// Apparatus friction differing from the inclined plane's is found (the apparatus coupon).
+#[test]
+fn finds_wall_friction() {
+    named_and_error_falls("wall_friction", 8, false);
 }
 
 /// Without an effect, none is named and the errors stay as they are.

@@ -53,6 +53,59 @@ fn rolling_angle_follows_rolling_friction() {
     assert!(b > a + 5.0, "{a} -> {b}");
 }
 
+/// A roller of two seeds end to end rolls like one seed with the sphere-radius lever (R* is
+/// the same), and with the centre-of-mass lever at tan = mu_r sqrt(d^2 + r^2) / r (d half the
+/// roller spacing, r the rolling sphere's radius = centre height): the same tilt-rate lag
+/// as the single seed to 1 deg.
+#[test]
+fn roller_sees_the_lever_arm() {
+    use clumpdem::contact::law::LeverArm;
+    let lab = LabConfig::cheap();
+    let roller = [("bonded_seeds", "2")];
+    let single = run(&lab, "inclined_rolling", &[], |_| {});
+    let same = run(&lab, "inclined_rolling", &roller, |_| {});
+    assert!((same - single).abs() < 0.05, "{single} vs {same}");
+    let com = run(&lab, "inclined_rolling", &roller, |m| {
+        m.contact.rolling.lever = LeverArm::CentreOfMass
+    });
+    let seed = lab.model.seed.clump().unwrap();
+    let d = seed.half_extents()[0];
+    let r = seed.spheres.iter().map(|s| s.radius).fold(0.0, f64::max);
+    let ratio = (d * d + r * r).sqrt() / r;
+    let lag = single - mu_f(0.12);
+    let want = mu_f(0.12 * ratio) + lag;
+    assert!(
+        (com - want).abs() < 1.0,
+        "{com} vs {want} (ratio {ratio:.2})"
+    );
+}
+
+/// On a coupon of the apparatus steel the plate slides at the apparatus friction.
+#[test]
+fn apparatus_coupon_sees_wall_friction() {
+    let lab = LabConfig::cheap();
+    let c = [("surface", "apparatus")];
+    let same = run(&lab, "inclined_sliding", &c, |_| {});
+    let steel = run(&lab, "inclined_sliding", &[("surface", "steel")], |_| {});
+    assert_eq!(same, steel);
+    let a = run(&lab, "inclined_sliding", &c, |m| {
+        m.apparatus_static_friction = Some(0.8)
+    });
+    assert!(a > mu_f(0.8) && a < mu_f(0.8) + 3.0, "{a}");
+}
+
+/// A drop at zero tilt is the flat drop; tilted onto one end it rebounds less (the impact
+/// turns the seed).
+#[test]
+fn tilted_drop() {
+    let lab = LabConfig::cheap();
+    let flat = run(&lab, "drop", &[], |_| {});
+    let zero = run(&lab, "drop", &[("drop_tilt_deg", "0")], |_| {});
+    assert_eq!(flat, zero);
+    let tilted = run(&lab, "drop", &[("drop_tilt_deg", "30")], |_| {});
+    assert!(tilted < flat - 0.05, "{flat} -> {tilted}");
+}
+
 /// The rebound height ratio is near e^2 and falls with the restitution.
 #[test]
 fn drop_rebound_follows_restitution() {

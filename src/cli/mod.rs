@@ -4,6 +4,7 @@ pub mod calibrate;
 pub mod clump;
 pub mod diagnose;
 pub mod doe;
+pub mod identify;
 pub mod impact;
 pub mod repose;
 pub mod sphere_study;

@@ -1,13 +1,15 @@
 //! The drop test: a seed lying flat is dropped onto a steel plate; the rise of its centre of
 //! mass after the first impact over the drop height is the rebound height ratio (about e^2
-//! for a sphere of restitution e).
+//! for a sphere of restitution e). Tilted (`drop_tilt_deg`), the seed lands on one end and
+//! the impact turns it: the rebound then also depends on the torques of the contact, the
+//! rolling resistance among them.
 
 use std::collections::BTreeMap;
 
 use nalgebra::UnitQuaternion;
 use serde::{Deserialize, Serialize};
 
-use super::inclined::model_with_spheres;
+use super::inclined::{model_with_spheres, surface_material};
 use super::{check_conditions, condition_f64, Conditions, LabModel};
 use crate::error::{check_positive, Result};
 use crate::world::{Motion, WallShape};
@@ -19,6 +21,10 @@ use crate::Vec3;
 pub struct DropConfig {
     /// Drop height of the lowest point above the plate (m).
     pub drop_height_m: f64,
+    /// Tilt of the seed's long axis from the horizontal at release (deg).
+    pub drop_tilt_deg: f64,
+    /// Plate material: `steel` or the seed material's name (a plate of seeds).
+    pub surface: String,
     /// Time cap (s).
     pub time_cap: f64,
 }
@@ -27,6 +33,8 @@ impl Default for DropConfig {
     fn default() -> Self {
         DropConfig {
             drop_height_m: 0.05,
+            drop_tilt_deg: 0.0,
+            surface: "steel".into(),
             time_cap: 1.0,
         }
     }
@@ -36,20 +44,40 @@ impl DropConfig {
     /// Check the fields; errors name them.
     pub fn validate(&self) -> Result<()> {
         check_positive("drop.drop_height_m", self.drop_height_m)?;
+        crate::error::check_range(
+            "drop.drop_tilt_deg",
+            self.drop_tilt_deg,
+            0.0,
+            90.0,
+            true,
+            true,
+        )?;
         check_positive("drop.time_cap", self.time_cap)
     }
 
-    /// Run at conditions `drop_height_m`, `spheres`: observable `rebound_height_ratio`.
+    /// Run at conditions `drop_height_m`, `drop_tilt_deg`, `surface`, `spheres`: observable
+    /// `rebound_height_ratio` (rise of the centre of mass above its height at first touch).
     pub fn run(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
-        check_conditions("drop", c, &["drop_height_m", "spheres"])?;
+        check_conditions(
+            "drop",
+            c,
+            &["drop_height_m", "drop_tilt_deg", "surface", "spheres"],
+        )?;
         let mut cfg = self.clone();
         if let Some(h) = condition_f64(c, "drop_height_m")? {
             cfg.drop_height_m = h;
+        }
+        if let Some(t) = condition_f64(c, "drop_tilt_deg")? {
+            cfg.drop_tilt_deg = t;
+        }
+        if let Some(s) = c.get("surface") {
+            cfg.surface = s.trim().to_string();
         }
         cfg.validate()?;
         let model = model_with_spheres(model, c)?;
         let seed = model.seed.clump()?;
         let mut w = model.world(&seed, false)?;
+        let plate = surface_material(&w, &cfg.surface, &model)?;
         w.add_wall(
             "plate",
             WallShape::Plane {
@@ -57,15 +85,15 @@ impl DropConfig {
                 normal: Vec3::z(),
                 half_extents: None,
             },
-            &model.steel.name,
+            &plate,
             Motion::fixed(),
         )?;
         let st = w.add_seed_type("seed", seed.clone(), &model.seed_material.name)?;
+        let q = UnitQuaternion::from_axis_angle(&Vec3::y_axis(), cfg.drop_tilt_deg.to_radians());
         let rest = -seed
             .surface_spheres()
-            .map(|s| s.center[2] - s.radius)
+            .map(|s| (q * Vec3::from(s.center)).z - s.radius)
             .fold(f64::INFINITY, f64::min);
-        let q = UnitQuaternion::identity();
         let i = w.add_seed(
             st,
             Vec3::new(0.0, 0.0, rest + cfg.drop_height_m),

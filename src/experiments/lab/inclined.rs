@@ -22,9 +22,11 @@ use crate::Vec3;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct InclinedConfig {
-    /// Seeds glued side by side into the sliding plate (1 for the rolling test).
+    /// Seeds glued into one body: side by side into the sliding plate; end to end along the
+    /// long axis into a roller for the rolling test (1: a single seed).
     pub bonded_seeds: usize,
-    /// Plane material: `steel` or the seed material's name (a plate of seeds).
+    /// Plane material: `steel` (the inclined plane's), `apparatus` (a coupon of the repose
+    /// plate and cylinder steel) or the seed material's name (a plate of seeds).
     pub surface: String,
     /// Tilt rate (deg/s).
     pub tilt_rate_deg_s: f64,
@@ -97,15 +99,22 @@ impl InclinedConfig {
         check_positive(&format!("{path}.threshold"), self.threshold)
     }
 
-    /// This config with the conditions `surface` and `tilt_rate_deg_s` applied.
+    /// This config with the conditions `surface`, `tilt_rate_deg_s` and `bonded_seeds` applied.
     fn at(&self, experiment: &str, c: &Conditions) -> Result<InclinedConfig> {
-        check_conditions(experiment, c, &["surface", "tilt_rate_deg_s", "spheres"])?;
+        check_conditions(
+            experiment,
+            c,
+            &["surface", "tilt_rate_deg_s", "bonded_seeds", "spheres"],
+        )?;
         let mut cfg = self.clone();
         if let Some(s) = c.get("surface") {
             cfg.surface = s.trim().to_string();
         }
         if let Some(r) = condition_f64(c, "tilt_rate_deg_s")? {
             cfg.tilt_rate_deg_s = r;
+        }
+        if let Some(n) = condition_f64(c, "bonded_seeds")? {
+            cfg.bonded_seeds = n.round().max(0.0) as usize;
         }
         cfg.validate(experiment)?;
         Ok(cfg)
@@ -115,17 +124,19 @@ impl InclinedConfig {
     pub fn run_sliding(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
         let cfg = self.at("inclined_sliding", c)?;
         let seed = model_with_spheres(model, c)?.seed.clump()?;
-        let plate = bonded_row(&seed, cfg.bonded_seeds, 2.0 * seed.half_extents()[1]);
+        let plate = bonded_row(&seed, cfg.bonded_seeds, 2.0 * seed.half_extents()[1], 1);
         let a = cfg.tilt_angle(model, &plate, UnitQuaternion::identity())?;
         Ok(BTreeMap::from([("sliding_angle".to_string(), a)]))
     }
 
-    /// The rolling test: observable `rolling_angle` (deg).
+    /// The rolling test: observable `rolling_angle` (deg). With `bonded_seeds` > 1 the seeds
+    /// are glued end to end into a roller, whose contacts lie far from its centre of mass.
     pub fn run_rolling(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
         let cfg = self.at("inclined_rolling", c)?;
         let seed = model_with_spheres(model, c)?.seed.clump()?;
+        let roller = bonded_row(&seed, cfg.bonded_seeds, 2.0 * seed.half_extents()[0], 0);
         let across = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
-        let a = cfg.tilt_angle(model, &seed, across)?;
+        let a = cfg.tilt_angle(model, &roller, across)?;
         Ok(BTreeMap::from([("rolling_angle".to_string(), a)]))
     }
 
@@ -137,8 +148,12 @@ impl InclinedConfig {
         body: &ClumpModel,
         q: UnitQuaternion<f64>,
     ) -> Result<f64> {
-        let mut w = model.world(body, false)?;
-        let surface = surface_material(&w, &self.surface, model)?;
+        let apparatus = self.surface == APPARATUS;
+        let mut w = model.world(body, apparatus)?;
+        let surface = match apparatus {
+            true => model.steel.name.clone(),
+            false => surface_material(&w, &self.surface, model)?,
+        };
         w.add_wall(
             "plane",
             WallShape::Plane {
@@ -192,11 +207,15 @@ pub fn model_with_spheres(model: &LabModel, c: &Conditions) -> Result<LabModel> 
     Ok(m)
 }
 
+/// The plane `surface` that stands for a coupon of the repose apparatus steel (seed-steel
+/// friction as [`LabModel::apparatus_interaction`] has it).
+pub const APPARATUS: &str = "apparatus";
+
 /// The material name of a plane `surface`: steel or the seed material.
-fn surface_material(w: &World, surface: &str, model: &LabModel) -> Result<String> {
+pub fn surface_material(w: &World, surface: &str, model: &LabModel) -> Result<String> {
     if w.material_index(surface).is_none() {
         return Err(Error::invalid(format!(
-            "surface `{surface}`: use `{}` or `{}`",
+            "surface `{surface}`: use `{}`, `{APPARATUS}` or `{}`",
             model.steel.name, model.seed_material.name
         )));
     }

@@ -7,7 +7,8 @@
 //! - `inclined_sliding`: a plate of bonded seeds on a plane tilted slowly until it slides;
 //! - `inclined_rolling`: a single seed on a plane tilted slowly until it rolls;
 //! - `drop`: a seed dropped flat onto a steel plate, rebound height over drop height;
-//! - `drum`: a rotating drum, the dynamic angle of the bed (the flowing test).
+//! - `drum`: a rotating drum, the dynamic angle of the bed (the flowing test);
+//! - `sizing`: the caliper measurement of a sample of seeds, the spread of their length.
 //!
 //! Every experiment runs a [`LabModel`]: the seed, the materials, the interactions and the
 //! contact options that the closed loop calibrates and extends with effects.
@@ -17,6 +18,7 @@ pub mod drum;
 pub mod inclined;
 pub mod model;
 pub mod repose_lab;
+pub mod sizing;
 
 use std::collections::BTreeMap;
 
@@ -103,6 +105,13 @@ pub const OBSERVABLES: &[ObservableSpec] = &[
         model_scatter: 3.0,
         doc: "inclination of the flowing bed in a rotating drum, time-averaged",
     },
+    ObservableSpec {
+        name: "seed_length_cv",
+        unit: "1",
+        experiment: "sizing",
+        model_scatter: 0.01,
+        doc: "relative standard deviation of seed length over a caliper sample (~200 seeds)",
+    },
 ];
 
 /// The spec of an observable by name.
@@ -123,6 +132,7 @@ pub const EXPERIMENTS: &[&str] = &[
     "inclined_rolling",
     "drop",
     "drum",
+    "sizing",
 ];
 
 /// The configs of every experiment of the lab.
@@ -141,6 +151,8 @@ pub struct LabConfig {
     pub drop: drop::DropConfig,
     /// Rotating drum.
     pub drum: drum::DrumConfig,
+    /// Caliper sizing of a seed sample.
+    pub sizing: sizing::SizingConfig,
 }
 
 impl Default for LabConfig {
@@ -159,6 +171,7 @@ impl LabConfig {
             inclined_rolling: inclined::InclinedConfig::rolling(),
             drop: drop::DropConfig::default(),
             drum: drum::DrumConfig::cheap(),
+            sizing: sizing::SizingConfig::default(),
         }
     }
 
@@ -204,6 +217,7 @@ impl LabConfig {
             "inclined_rolling" => self.inclined_rolling.run_rolling(conditions, model),
             "drop" => self.drop.run(conditions, model),
             "drum" => self.drum.run(conditions, model),
+            "sizing" => self.sizing.run(conditions, model),
             _ => Err(Error::invalid(format!(
                 "unknown experiment `{experiment}` (known: {})",
                 EXPERIMENTS.join(", ")

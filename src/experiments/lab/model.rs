@@ -223,33 +223,40 @@ pub fn normal_quantile(p: f64) -> f64 {
     Normal::new(0.0, 1.0).expect("unit normal").inverse_cdf(p)
 }
 
-/// A clump made of `seed` copies side by side along body y (long axes along x), glued rigidly:
-/// the bonded-seed plate of the inclined-plane test. Mass properties by the parallel-axis rule.
-pub fn bonded_row(seed: &ClumpModel, copies: usize, spacing: f64) -> ClumpModel {
+/// A clump made of `seed` copies glued rigidly in a row along body axis `axis` (0 = x, the
+/// long axis: end to end, a roller; 1 = y: side by side, the bonded-seed plate of the
+/// inclined-plane test), `spacing` apart. Mass properties by the parallel-axis rule.
+pub fn bonded_row(seed: &ClumpModel, copies: usize, spacing: f64, axis: usize) -> ClumpModel {
     let offsets: Vec<f64> = (0..copies)
         .map(|k| (k as f64 - 0.5 * (copies as f64 - 1.0)) * spacing)
         .collect();
     let spheres = offsets
         .iter()
-        .flat_map(|&y| {
-            seed.spheres.iter().map(move |s| ClumpSphere {
-                center: [s.center[0], s.center[1] + y, s.center[2]],
-                radius: s.radius,
-                surface: s.surface,
+        .flat_map(|&d| {
+            seed.spheres.iter().map(move |s| {
+                let mut center = s.center;
+                center[axis] += d;
+                ClumpSphere {
+                    center,
+                    radius: s.radius,
+                    surface: s.surface,
+                }
             })
         })
         .collect();
     let m = seed.mass;
-    let sum_y2: f64 = offsets.iter().map(|y| y * y).sum();
-    let [ix, iy, iz] = seed.principal_inertia;
+    let sum_d2: f64 = offsets.iter().map(|d| d * d).sum();
+    let n = copies as f64;
+    let mut principal_inertia = seed.principal_inertia.map(|i| i * n);
+    for (k, i) in principal_inertia.iter_mut().enumerate() {
+        if k != axis {
+            *i += m * sum_d2;
+        }
+    }
     ClumpModel {
         name: format!("{}-row{copies}", seed.name),
         spheres,
-        mass: m * copies as f64,
-        principal_inertia: [
-            ix * copies as f64 + m * sum_y2,
-            iy * copies as f64,
-            iz * copies as f64 + m * sum_y2,
-        ],
+        mass: m * n,
+        principal_inertia,
     }
 }

@@ -335,6 +335,102 @@ pub fn sensitivities(
     })
 }
 
+/// How strongly each base-parameter step and each effect at its reference value moves every
+/// observable of a plan, in units of that observable's lab scatter: which data can see what.
+#[derive(Clone, Debug, Serialize)]
+pub struct Identifiability {
+    /// Per observation: run label, observable, prediction of the declared model, lab scatter.
+    pub rows: Vec<(String, String, f64, f64)>,
+    /// Column names: each base parameter (`+step`) then each effect.
+    pub columns: Vec<String>,
+    /// `shifts[c][r]`: prediction change of column c on row r over its scatter.
+    pub shifts: Vec<Vec<f64>>,
+}
+
+/// The identifiability table of `runs` (simulates the shared models, cached in `sim`).
+pub fn identifiability(
+    cfg: &DiagnoseConfig,
+    sim: &Simulator,
+    runs: &[RunKey],
+) -> Result<Identifiability> {
+    let out = sim.predict(&cfg.lab.model, runs);
+    let mut rows = vec![];
+    for (run, obs) in runs.iter().zip(out) {
+        for (name, value) in obs {
+            let spec = observable(&name)?;
+            rows.push(Observation {
+                experiment: run.experiment.clone(),
+                conditions: run.conditions.clone(),
+                replicate: 1,
+                observable: name,
+                value,
+                unit: spec.unit.into(),
+                uncertainty: None,
+            });
+        }
+    }
+    let data = MeasuredData {
+        condition_names: vec![],
+        rows,
+    };
+    let sens = sensitivities(cfg, sim, &data)?;
+    let scatter: Vec<f64> = data
+        .rows
+        .iter()
+        .map(|r| observable(&r.observable).map(|o| o.model_scatter))
+        .collect::<Result<_>>()?;
+    let over = |col: &[f64], scale: f64| -> Vec<f64> {
+        col.iter()
+            .zip(&scatter)
+            .map(|(d, s)| d * scale / s)
+            .collect()
+    };
+    let mut columns = vec![];
+    let mut shifts = vec![];
+    for (p, col) in cfg.parameters.iter().zip(&sens.jacobian) {
+        columns.push(format!("{} {:+}", p.name, p.step));
+        shifts.push(over(col, p.step));
+    }
+    for (e, col) in cfg.effects.iter().zip(&sens.effect_shift) {
+        columns.push(e.clone());
+        shifts.push(over(col, 1.0));
+    }
+    Ok(Identifiability {
+        rows: data
+            .rows
+            .iter()
+            .zip(&sens.f0)
+            .zip(&scatter)
+            .map(|((r, f), s)| (r.run_key().label(), r.observable.clone(), *f, *s))
+            .collect(),
+        columns,
+        shifts,
+    })
+}
+
+impl Identifiability {
+    /// The table in Markdown: one row per observation, one column per parameter or effect.
+    pub fn to_markdown(&self) -> String {
+        let mut t = format!(
+            "| run | observable | declared | scatter | {} |\n|---|---|---|---|{}\n",
+            self.columns.join(" | "),
+            "---|".repeat(self.columns.len())
+        );
+        for (r, (run, obs, f0, s)) in self.rows.iter().enumerate() {
+            let cells: Vec<String> = self
+                .shifts
+                .iter()
+                .map(|c| format!("{:+.1}", c[r]))
+                .collect();
+            t += &format!(
+                "| {run} | {obs} | {f0:.4} | {s} | {} |\n",
+                cells.join(" | ")
+            );
+        }
+        t
+    }
+}
+
 /// Diagnose `data`: calibrate, score each candidate effect, pick, re-calibrate, report.
 pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> Result<Diagnosis> {
     cfg.validate()?;

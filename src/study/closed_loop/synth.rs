@@ -31,6 +31,32 @@ pub fn plan(name: &str) -> Result<Vec<RunKey>> {
         run("drop", &[("drop_height_m", "0.05")]),
         run("drop", &[("drop_height_m", "0.1")]),
         run("repose", &[("lift_speed_m_s", "0.2")]),
+        // designed to separate the effects (see `clumpdem identify`): a roller of two seeds
+        // end to end (its contacts far from the centre of mass: the lever arm), sliding on a
+        // coupon of the apparatus steel (wall friction), the caliper sample (size spread), and
+        // tilted drops on a plate of seeds (the rolling model's torque during the impact)
+        run(
+            "inclined_rolling",
+            &[("surface", "steel"), ("bonded_seeds", "2")],
+        ),
+        run("inclined_sliding", &[("surface", "apparatus")]),
+        run("sizing", &[]),
+        run(
+            "drop",
+            &[
+                ("drop_height_m", "0.05"),
+                ("drop_tilt_deg", "65"),
+                ("surface", "peanut"),
+            ],
+        ),
+        run(
+            "drop",
+            &[
+                ("drop_height_m", "0.05"),
+                ("drop_tilt_deg", "75"),
+                ("surface", "peanut"),
+            ],
+        ),
     ];
     match name {
         "cheap" => Ok(cheap),
