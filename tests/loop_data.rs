@@ -67,7 +67,11 @@ fn errors_name_row_and_column() {
 /// The shipped paper data read cleanly.
 #[test]
 fn shipped_paper_data_read() {
-    for f in ["peanut_table1.csv", "edem_table9_sphere_count.csv"] {
+    for f in [
+        "peanut_table1.csv",
+        "edem_table9_sphere_count.csv",
+        "edem_table9_coarse.csv",
+    ] {
         let p = format!("{}/assets/measured/{f}", env!("CARGO_MANIFEST_DIR"));
         let d = MeasuredData::read(&p).unwrap();
         assert!(!d.rows.is_empty(), "{f}");
@@ -78,4 +82,28 @@ fn shipped_paper_data_read() {
     ))
     .unwrap();
     assert_eq!(t9.runs().len(), 5);
+}
+
+/// Too few observations for the calibrated parameters are refused before any simulation, and
+/// the shipped Table 9 diagnose preset (no base parameters) reads.
+#[test]
+fn too_few_observations_refused_up_front() {
+    use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Simulator};
+    let p = format!(
+        "{}/assets/measured/edem_table9_coarse.csv",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let data = MeasuredData::read(&p).unwrap();
+    let cfg = DiagnoseConfig::default();
+    let sim = Simulator::new(cfg.lab.clone());
+    let e = diagnose(&cfg, &sim, &data).err().unwrap().to_string();
+    assert!(e.contains("need at least 4"), "{e}");
+    assert_eq!(sim.simulations.load(std::sync::atomic::Ordering::SeqCst), 0);
+    let preset = std::fs::read_to_string(format!(
+        "{}/assets/presets/diagnose_table9.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let t9 = DiagnoseConfig::from_toml(&preset).unwrap();
+    assert!(t9.parameters.is_empty() && t9.effects == ["rolling_lever_arm"]);
 }

@@ -434,6 +434,7 @@ impl Identifiability {
 /// Diagnose `data`: calibrate, score each candidate effect, pick, re-calibrate, report.
 pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> Result<Diagnosis> {
     cfg.validate()?;
+    enough_observations(data.rows.len(), cfg.parameters.len())?;
     let sens = sensitivities(cfg, sim, data)?;
     let sigma = sigmas(data)?;
     let n_all = data.rows.len();
@@ -444,13 +445,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
                 && sens.effect_shift.iter().all(|c| c[i].is_finite())
         })
         .collect();
-    if usable.len() < cfg.parameters.len() + 2 {
-        return Err(Error::invalid(format!(
-            "only {} usable observations for {} parameters",
-            usable.len(),
-            cfg.parameters.len() + 1
-        )));
-    }
+    enough_observations(usable.len(), cfg.parameters.len())?;
     let runs = data.runs();
     let group: Vec<usize> = usable
         .iter()
@@ -582,6 +577,19 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         residuals_after: res_after,
         failures: sim.failures.lock().unwrap().clone(),
     })
+}
+
+/// Fail unless `n` observations can fit `parameters` base parameters and one effect with a
+/// degree of freedom left (checked before any simulation, and again on the usable ones).
+pub fn enough_observations(n: usize, parameters: usize) -> Result<()> {
+    match n >= parameters + 2 {
+        true => Ok(()),
+        false => Err(Error::invalid(format!(
+            "{n} usable observations for {parameters} base parameters and an effect: need at \
+             least {} (or calibrate fewer parameters: `parameters` in the config)",
+            parameters + 2
+        ))),
+    }
 }
 
 /// Index of the chosen candidate: the lowest BIC if it beats `none` (index 0) by `margin`;
