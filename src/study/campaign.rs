@@ -375,8 +375,9 @@ where
                 .as_ref()
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
+    let pool = shared_pool()?;
     let worker = || -> Result<()> {
-        let pool = worker_pool(config.threads)?;
+        let pool = &pool;
         while !stopped() {
             let i = next.fetch_add(1, Ordering::SeqCst);
             let Some(&(point, replicate)) = todo.get(i) else {
@@ -465,12 +466,13 @@ where
     })
 }
 
-/// A rayon pool of its own for one of `runs_at_a_time` campaign workers, with its share of the
-/// cores: one run's parallel loops never queue behind another run's in a shared pool.
-fn worker_pool(runs_at_a_time: usize) -> Result<rayon::ThreadPool> {
+/// One rayon pool of all the cores, shared by every campaign worker's runs: while several
+/// runs go their parallel loops share the cores, and a run still going when the others are
+/// done gets the idle ones (session 4: Table 9 in 28:26 against 34:32 with a pool per worker).
+fn shared_pool() -> Result<rayon::ThreadPool> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     rayon::ThreadPoolBuilder::new()
-        .num_threads((cores / runs_at_a_time.max(1)).max(1))
+        .num_threads(cores)
         .build()
         .map_err(|e| Error::invalid(format!("campaign thread pool: {e}")))
 }
