@@ -377,7 +377,6 @@ where
     };
     let pool = shared_pool()?;
     let worker = || -> Result<()> {
-        let pool = &pool;
         while !stopped() {
             let i = next.fetch_add(1, Ordering::SeqCst);
             let Some(&(point, replicate)) = todo.get(i) else {

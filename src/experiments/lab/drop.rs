@@ -9,9 +9,9 @@ use std::collections::BTreeMap;
 use nalgebra::UnitQuaternion;
 use serde::{Deserialize, Serialize};
 
-use super::inclined::{model_with_spheres, surface_material};
+use super::inclined::{model_with_spheres, plane_surface};
 use super::{check_conditions, condition_f64, Conditions, LabModel};
-use crate::error::{check_positive, Result};
+use crate::error::{check_positive, check_range, Result};
 use crate::world::{Motion, WallShape};
 use crate::Vec3;
 
@@ -23,7 +23,7 @@ pub struct DropConfig {
     pub drop_height_m: f64,
     /// Tilt of the seed's long axis from the horizontal at release (deg).
     pub drop_tilt_deg: f64,
-    /// Plate material: `steel` or the seed material's name (a plate of seeds).
+    /// Plate: `steel`, `apparatus` (the repose plate's steel) or the seed material's name.
     pub surface: String,
     /// Time cap (s).
     pub time_cap: f64,
@@ -44,7 +44,7 @@ impl DropConfig {
     /// Check the fields; errors name them.
     pub fn validate(&self) -> Result<()> {
         check_positive("drop.drop_height_m", self.drop_height_m)?;
-        crate::error::check_range(
+        check_range(
             "drop.drop_tilt_deg",
             self.drop_tilt_deg,
             0.0,
@@ -76,8 +76,8 @@ impl DropConfig {
         cfg.validate()?;
         let model = model_with_spheres(model, c)?;
         let seed = model.seed.clump()?;
-        let mut w = model.world(&seed, false)?;
-        let plate = surface_material(&w, &cfg.surface, &model)?;
+        let (plate, apparatus) = plane_surface(&cfg.surface, &model)?;
+        let mut w = model.world(&seed, apparatus)?;
         w.add_wall(
             "plate",
             WallShape::Plane {

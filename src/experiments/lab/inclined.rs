@@ -148,12 +148,8 @@ impl InclinedConfig {
         body: &ClumpModel,
         q: UnitQuaternion<f64>,
     ) -> Result<f64> {
-        let apparatus = self.surface == APPARATUS;
+        let (surface, apparatus) = plane_surface(&self.surface, model)?;
         let mut w = model.world(body, apparatus)?;
-        let surface = match apparatus {
-            true => model.steel.name.clone(),
-            false => surface_material(&w, &self.surface, model)?,
-        };
         w.add_wall(
             "plane",
             WallShape::Plane {
@@ -211,15 +207,18 @@ pub fn model_with_spheres(model: &LabModel, c: &Conditions) -> Result<LabModel> 
 /// friction as [`LabModel::apparatus_interaction`] has it).
 pub const APPARATUS: &str = "apparatus";
 
-/// The material name of a plane `surface`: steel or the seed material.
-pub fn surface_material(w: &World, surface: &str, model: &LabModel) -> Result<String> {
-    if w.material_index(surface).is_none() {
-        return Err(Error::invalid(format!(
-            "surface `{surface}`: use `{}`, `{APPARATUS}` or `{}`",
+/// The material of a plane `surface` and whether the apparatus' seed-steel interaction
+/// applies: steel, the apparatus coupon (steel with [`LabModel::apparatus_interaction`]) or
+/// the seed material.
+pub fn plane_surface(surface: &str, model: &LabModel) -> Result<(String, bool)> {
+    match surface {
+        APPARATUS => Ok((model.steel.name.clone(), true)),
+        s if s == model.steel.name || s == model.seed_material.name => Ok((s.to_string(), false)),
+        s => Err(Error::invalid(format!(
+            "surface `{s}`: use `{}`, `{APPARATUS}` or `{}`",
             model.steel.name, model.seed_material.name
-        )));
+        ))),
     }
-    Ok(surface.to_string())
 }
 
 /// Step the world for `duration` seconds.

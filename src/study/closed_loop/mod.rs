@@ -374,11 +374,7 @@ pub fn identifiability(
         rows,
     };
     let sens = sensitivities(cfg, sim, &data)?;
-    let scatter: Vec<f64> = data
-        .rows
-        .iter()
-        .map(|r| observable(&r.observable).map(|o| o.model_scatter))
-        .collect::<Result<_>>()?;
+    let scatter = sigmas(&data)?;
     let over = |col: &[f64], scale: f64| -> Vec<f64> {
         col.iter()
             .zip(&scatter)
