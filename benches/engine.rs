@@ -88,6 +88,13 @@ fn main() {
     let listed: usize = w.pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
         + w.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>();
     let stats = sim::compute_forces(&mut w).unwrap();
+    println!(
+        "blocks: {} seed-seed ({} listed pairs), {} seed-wall ({} listed)",
+        w.pairs.len(),
+        w.pairs.iter().map(|b| b.pairs.len()).sum::<usize>(),
+        w.wall_pairs.len(),
+        w.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
+    );
     let active = stats.contacts + stats.wall_contacts;
     let kernel = |w: &mut World, n: usize| {
         let s = Instant::now();

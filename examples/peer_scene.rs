@@ -295,6 +295,8 @@ fn cmd_run(o: &Opts) -> Result<()> {
         "allow" => AttractiveForce::Allow,
         x => bail!("--attractive `{x}`: clamp or allow"),
     };
+    cfg.contact.sleep.speed = o.f64_or("sleep-speed", 0.0)?;
+    cfg.contact.sleep.calm_time = o.f64_or("sleep-calm-time", 0.01)?;
     if let Some(dt) = o.get("dt") {
         cfg.time_step.rule = clumpdem::material::TimeStepRule::Fixed;
         cfg.time_step.fixed = dt.parse()?;

@@ -260,6 +260,8 @@ pub struct SeriesRow {
     pub max_overlap_m: f64,
     /// Seeds in the world.
     pub seeds: usize,
+    /// Seeds asleep (skipped at rest, `SleepOptions`).
+    pub sleeping: usize,
     /// Listed sphere pairs (seed-seed and seed-wall) the contact loop tests each step.
     pub listed_pairs: usize,
     /// Body-pair and wall-body blocks searched so far.

@@ -44,6 +44,7 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
     world.update_lists();
     let stats = compute_forces(world)?;
     second_half(world);
+    world.update_sleep();
     check_finite(world)?;
     Ok(stats)
 }
@@ -54,7 +55,7 @@ fn first_half(world: &mut World) {
     let dt = world.dt;
     let b = &mut world.bodies;
     for i in 0..b.pos.len() {
-        if !b.alive[i] {
+        if !b.alive[i] || b.asleep[i] {
             continue;
         }
         integrate::drift(
@@ -81,7 +82,7 @@ fn half_kick(world: &mut World) {
     let g = world.gravity;
     let b = &mut world.bodies;
     for i in 0..b.pos.len() {
-        if !b.alive[i] {
+        if !b.alive[i] || b.asleep[i] {
             continue;
         }
         integrate::kick_with_rolling(
@@ -124,14 +125,12 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     };
     world
         .pairs
-        .par_iter_mut()
-        .with_min_len(8)
-        .for_each(|blk| blk.total = seed_block(&ctx, blk));
+        .par_chunks_mut(BLOCKS_PER_TASK)
+        .for_each(|chunk| each_prefetched(chunk, |blk| blk.total = seed_block(&ctx, blk)));
     world
         .wall_pairs
-        .par_iter_mut()
-        .with_min_len(8)
-        .for_each(|blk| blk.total = wall_block(&ctx, blk));
+        .par_chunks_mut(BLOCKS_PER_TASK)
+        .for_each(|chunk| each_prefetched(chunk, |blk| blk.total = wall_block(&ctx, blk)));
     let stats = gather(world);
     let seed_worst = world.pairs.iter().find_map(|b| b.total.worst);
     let worst = seed_worst.or_else(|| world.wall_pairs.iter().find_map(|b| b.total.worst));
@@ -146,6 +145,38 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         });
     }
     Ok(stats)
+}
+
+/// Blocks one parallel task evaluates in order.
+const BLOCKS_PER_TASK: usize = 16;
+
+/// How many blocks ahead the contact loop asks the cache for a block's records.
+const PREFETCH_AHEAD: usize = 2;
+
+/// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
+/// `PREFETCH_AHEAD` further on first: each block's pairs, pre-test records and history are
+/// separate heap allocations, and waiting for them was the loop's largest stall.
+fn each_prefetched<T>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
+    for k in 0..chunk.len() {
+        if let Some(next) = chunk.get(k + PREFETCH_AHEAD) {
+            prefetch(next.cull.as_ptr());
+            prefetch(next.pairs.as_ptr());
+            prefetch(next.history.as_ptr());
+        }
+        f(&mut chunk[k]);
+    }
+}
+
+/// A hint to bring the cache line at `p` into the cache (no effect off x86-64).
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint; it never faults, whatever the address.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
 }
 
 /// Read-only state the contact loops need.
@@ -180,9 +211,12 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
 /// frame in f32 (`pairs_that_may_touch`), the few kept again in f64; only touching pairs go on
 /// to the contact law.
 fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
-    let mut t = BlockTotal::default();
     let b = c.bodies;
     let (a, bb) = (blk.key.0 as usize, blk.key.1 as usize);
+    if b.asleep[a] && b.asleep[bb] {
+        return blk.total; // at rest together: the last force holds (`SleepOptions`)
+    }
+    let mut t = BlockTotal::default();
     let (rel, shift) = b.relative_pose(a, bb);
     let coeffs = &c.coeffs[blk.coeff as usize];
     let m_eff = reduced(b.mass[a], b.mass[bb]);
@@ -239,11 +273,14 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
 /// The sphere-wall pairs of one (wall, body), summed; `torque_b` is the torque on the wall
 /// about its current pivot.
 fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
-    let mut t = BlockTotal::default();
     let b = c.bodies;
     let (w, i) = (blk.key.0 as usize, blk.key.1 as usize);
     let wall = &c.walls[w];
     let now = &c.walls_now[w];
+    if b.asleep[i] && now.is_still() {
+        return blk.total; // a seed at rest on a still wall: the last force holds
+    }
+    let mut t = BlockTotal::default();
     let coeffs = &c.coeffs[blk.coeff as usize];
     let inertia_a = c.types[b.seed_type[i] as usize].min_inertia;
     let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);

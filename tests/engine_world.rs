@@ -7,7 +7,7 @@ use clumpdem::contact::law::{LeverArm, RollingModel, RollingOptions, SpinDirecti
 use clumpdem::material::{AttractiveForce, Interaction, Material};
 use clumpdem::sim;
 use clumpdem::world::factory::{Factory, FactoryConfig, Region};
-use clumpdem::world::{ContactOptions, Motion, WallShape, World};
+use clumpdem::world::{ContactOptions, Motion, SleepOptions, WallShape, World};
 use clumpdem::Vec3;
 use nalgebra::UnitQuaternion;
 
@@ -382,4 +382,112 @@ fn blow_up_names_step_body_and_cause() {
         s.contains("step") && s.contains("body 0") && s.contains("overlap"),
         "{s}"
     );
+}
+
+/// A world with sleeping on (calm below 1 mm/s for 10 ms) and one tri clump resting on the
+/// plate after 0.3 s.
+fn resting_with_sleep() -> World {
+    let opts = ContactOptions {
+        sleep: SleepOptions {
+            speed: 1e-3,
+            calm_time: 0.01,
+        },
+        ..ContactOptions::default()
+    };
+    let mut w = world_with(5e-6, opts, 0.3);
+    plate(&mut w);
+    let st = w
+        .add_seed_type("tri", asymmetric_clump(), "peanut")
+        .unwrap();
+    let q = UnitQuaternion::from_euler_angles(0.05, 0.02, 0.4);
+    w.add_seed(
+        st,
+        Vec3::new(0.0, 0.0, 0.0035),
+        q,
+        Vec3::zeros(),
+        Vec3::zeros(),
+    )
+    .unwrap();
+    while w.time < 0.3 {
+        sim::step(&mut w, &mut []).unwrap();
+    }
+    w
+}
+
+/// A seed at rest falls asleep, stays exactly where it is, and its contacts keep carrying its
+/// weight (the plate's load equals m g to 0.1 %).
+#[test]
+fn seed_at_rest_sleeps_and_keeps_its_weight_on_the_plate() {
+    let mut w = resting_with_sleep();
+    assert!(w.bodies.asleep[0], "asleep after 0.3 s at rest");
+    let (p0, q0) = (w.bodies.pos[0], w.bodies.q[0]);
+    for _ in 0..2000 {
+        sim::step(&mut w, &mut []).unwrap();
+    }
+    assert_eq!(w.bodies.pos[0], p0);
+    assert_eq!(w.bodies.q[0], q0);
+    let weight = w.bodies.mass[0] * 9.81;
+    let load = -w.wall_force[0].z;
+    assert!(
+        (load - weight).abs() < 1e-3 * weight,
+        "load {load} N, weight {weight} N"
+    );
+}
+
+/// A sleeping seed struck by a falling one wakes and moves.
+#[test]
+fn sleeping_seed_wakes_when_struck() {
+    let mut w = resting_with_sleep();
+    assert!(w.bodies.asleep[0]);
+    let p0 = w.bodies.pos[0];
+    let q = UnitQuaternion::identity();
+    w.add_seed(
+        0,
+        Vec3::new(0.001, 0.0, 0.012),
+        q,
+        Vec3::new(0.0, 0.0, -0.5),
+        Vec3::zeros(),
+    )
+    .unwrap();
+    let mut woke = false;
+    while w.time < 0.33 {
+        sim::step(&mut w, &mut []).unwrap();
+        woke |= !w.bodies.asleep[0];
+    }
+    assert!(woke, "the struck seed never woke");
+    assert!(
+        (w.bodies.pos[0] - p0).norm() > 1e-7,
+        "the struck seed did not move"
+    );
+}
+
+/// A moving wall wakes the seed it carries: a plate rising at 10 mm/s for 50 ms lifts the seed
+/// by 0.5 mm (1 %).
+#[test]
+fn moving_wall_wakes_the_seed_it_carries() {
+    let mut w = resting_with_sleep();
+    assert!(w.bodies.asleep[0]);
+    let z0 = w.bodies.pos[0].z;
+    let t0 = w.time;
+    w.walls[0].motion = Motion::translate([0.0, 0.0, 0.01], t0, t0 + 0.05);
+    while w.time < t0 + 0.1 {
+        sim::step(&mut w, &mut []).unwrap();
+    }
+    let rise = w.bodies.pos[0].z - z0;
+    assert!((rise - 5e-4).abs() < 5e-6, "rose {rise} m");
+}
+
+/// Sleeping off is the default, and a bad speed is refused naming the field.
+#[test]
+fn sleep_is_off_by_default_and_checked() {
+    assert_eq!(ContactOptions::default().sleep.speed, 0.0);
+    let bad = ContactOptions {
+        sleep: SleepOptions {
+            speed: -1.0,
+            calm_time: 0.01,
+        },
+        ..ContactOptions::default()
+    };
+    let err = World::new(1e-5, 1e-4, bad).err().unwrap().to_string();
+    assert!(err.contains("sleep.speed"), "{err}");
 }

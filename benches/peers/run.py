@@ -240,7 +240,8 @@ def run_ours(clump, dt, sched, a, rep, wd):
     c0 = child_cpu()
     r = peer("run", "--clump", clump["file"], "--seed", 1 + rep, "--dt", repr(dt),
              "--t-lift", a.t_lift, "--t-end", a.t_end, "--lift-speed", a.lift_speed,
-             "--lift-height", a.lift_height, "--attractive", a.attractive, "--out", wd)
+             "--lift-height", a.lift_height, "--attractive", a.attractive,
+             "--sleep-speed", a.sleep_speed, "--out", wd)
     if r["steps"] != sched[3] or r["lift_step"] != sched[0]:
         die(f"our steps {r['steps']} (lift at {r['lift_step']}) != schedule {sched}")
     r["replicate"] = rep
@@ -295,6 +296,8 @@ def main():
                    help="our normal-force rule (LIGGGHTS's default lets the damped force pull)")
     p.add_argument("--first-replicate", type=int, default=0,
                    help="index of the first replicate (to add replicates to an earlier set)")
+    p.add_argument("--sleep-speed", type=float, default=0.0,
+                   help="ours: skip seeds calm below this speed for 10 ms (m/s; 0 = off, as LIGGGHTS)")
     p.add_argument("--skip-liggghts", action="store_true")
     p.add_argument("--skip-ours", action="store_true")
     p.add_argument("--quick", action="store_true", help="0.4 s smoke test of the pipeline")
@@ -306,7 +309,8 @@ def main():
     exe, version = check_tools()
     os.makedirs(a.out, exist_ok=True)
     print(f"{version}\nclumpdem peer_scene: {PEER}\nschedule: lift at {a.t_lift} s, "
-          f"{a.lift_speed} m/s for {a.lift_height} m, end {a.t_end} s; ours: {a.attractive}")
+          f"{a.lift_speed} m/s for {a.lift_height} m, end {a.t_end} s; ours: {a.attractive}"
+          + (f", sleep below {a.sleep_speed} m/s" if a.sleep_speed > 0 else ""))
     results = dict(version=version, args=vars(a), sizes={})
     for n in [int(s) for s in a.spheres.split(",")]:
         clump = peer("clump", "--spheres", n, "--out", os.path.join(a.out, f"clump-{n}.csv"))

@@ -115,7 +115,8 @@ pub struct PairBlock<T> {
 }
 
 impl<T: Copy + Ord> PairBlock<T> {
-    /// A block of sorted `pairs` taking over the history of the same pairs in `old`.
+    /// A block of sorted `pairs` taking over the history of the same pairs in `old`, and its
+    /// last total (which a block of sleeping seeds keeps, `SleepOptions`).
     pub fn new(key: (u32, u32), coeff: u32, pairs: Vec<T>, old: Option<&PairBlock<T>>) -> Self {
         let mut history = Vec::new();
         if let Some(old) = old {
@@ -131,7 +132,7 @@ impl<T: Copy + Ord> PairBlock<T> {
             pairs,
             history,
             next_history: Vec::new(),
-            total: BlockTotal::default(),
+            total: old.map_or_else(BlockTotal::default, |o| o.total),
             cull: Vec::new(),
         }
     }

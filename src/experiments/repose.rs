@@ -463,6 +463,7 @@ pub fn run_repose_mixed(
                 wall_contacts: last.wall_contacts,
                 max_overlap_m: last.max_overlap,
                 seeds: w.seed_count(),
+                sleeping: w.sleeping_seeds(),
                 listed_pairs: w.listed_pairs(),
                 blocks_built: w.blocks_built,
             })?;

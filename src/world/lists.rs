@@ -129,10 +129,11 @@ impl World {
                 self.wall_ref[w] = self.wall_pose[w];
             }
         }
-        if seeds {
+        // also when bodies were added: every body needs its (possibly empty) entry range
+        if seeds || self.incidence.starts.len() != n + 1 {
             self.incidence = Incidence::of(&self.pairs, n, true);
         }
-        if walls {
+        if walls || self.wall_incidence.starts.len() != n + 1 {
             self.wall_incidence = Incidence::of(&self.wall_pairs, n, false);
         }
         fresh.fill(false);
@@ -474,38 +475,51 @@ where
         let rebuilt = replace_records(watch, &jobs, built);
         return (apply_in_place(blocks, rebuilt), jobs.len());
     };
-    let (kept, jobs) = plan(watch, stale, keys);
+    let (kept, jobs, lost) = plan(watch, stale, keys);
     let old: &[PairBlock<T>] = blocks;
     let built: Vec<_> = jobs
         .par_iter()
         .with_min_len(min_len)
         .map(|&k| build(k, old_block(old, k)))
         .collect();
-    let kept_blocks = keep_blocks(take(blocks), &kept);
     let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
-    *blocks = merge_by_key(kept_blocks, fresh.into_iter().flatten().collect(), |b| {
-        b.key
-    });
+    // most candidates that come and go are far pairs without a block: the blocks then keep
+    // their places, and only the records are merged
+    let rebuilt = jobs.iter().copied().zip(fresh);
+    let gone = lost.into_iter().map(|k| (k, None));
+    let shape = apply_in_place(blocks, rebuilt.chain(gone).collect());
     *watch = merge_by_key(kept, watches, |w| w.key);
-    (true, jobs.len())
+    (shape, jobs.len())
 }
 
 /// Split the records into those kept and the keys to (re)build, after the candidates changed:
-/// every key of `keys` without a valid record is built; records of lost keys are dropped.
-fn plan(watch: &[Watch], stale: &[bool], keys: &[(u32, u32)]) -> (Vec<Watch>, Vec<(u32, u32)>) {
-    let (mut kept, mut jobs) = (Vec::with_capacity(watch.len()), Vec::new());
+/// every key of `keys` without a valid record is built; the keys of records not in `keys` are
+/// returned as lost.
+fn plan(
+    watch: &[Watch],
+    stale: &[bool],
+    keys: &[(u32, u32)],
+) -> (Vec<Watch>, Vec<(u32, u32)>, Vec<(u32, u32)>) {
+    let (mut kept, mut jobs, mut lost) = (Vec::with_capacity(watch.len()), Vec::new(), Vec::new());
     let mut k = 0;
     for &key in keys {
         while k < watch.len() && watch[k].key < key {
+            lost.push(watch[k].key);
             k += 1;
         }
-        if k < watch.len() && watch[k].key == key && !stale[k] {
-            kept.push(watch[k]);
+        if k < watch.len() && watch[k].key == key {
+            if stale[k] {
+                jobs.push(key);
+            } else {
+                kept.push(watch[k]);
+            }
+            k += 1;
         } else {
             jobs.push(key);
         }
     }
-    (kept, jobs)
+    lost.extend(watch[k..].iter().map(|w| w.key));
+    (kept, jobs, lost)
 }
 
 /// Put the rebuilt records at their places `jobs` (same keys); hand back the blocks by key.
@@ -530,6 +544,8 @@ fn apply_in_place<T>(
     rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
 ) -> bool {
     let (mut added, mut removed) = (Vec::new(), Vec::new());
+    let mut rebuilt = rebuilt;
+    rebuilt.sort_unstable_by_key(|r| r.0);
     for (key, blk) in rebuilt {
         match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
             (Ok(p), Some(b)) => blocks[p] = b,
@@ -547,19 +563,6 @@ fn apply_in_place<T>(
         .collect();
     *blocks = merge_by_key(kept, added, |b| b.key);
     true
-}
-
-/// The blocks of `old` whose key has a kept record (both sorted by key).
-fn keep_blocks<T>(old: Vec<PairBlock<T>>, kept: &[Watch]) -> Vec<PairBlock<T>> {
-    let mut k = 0;
-    old.into_iter()
-        .filter(|b| {
-            while k < kept.len() && kept[k].key < b.key {
-                k += 1;
-            }
-            k < kept.len() && kept[k].key == b.key
-        })
-        .collect()
 }
 
 /// The block of `key` in the sorted `blocks`, if any.

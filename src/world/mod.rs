@@ -5,6 +5,7 @@
 pub mod factory;
 mod lists;
 pub mod motion;
+mod sleep;
 pub mod stl;
 pub mod walls;
 
@@ -47,6 +48,22 @@ pub struct ContactOptions {
     /// spheres are smaller than a seed's impact overlap, need more: up to 5).
     #[serde(default = "default_max_overlap")]
     pub max_overlap_fraction: f64,
+    /// Skipping seeds at rest (off unless `sleep.speed` > 0).
+    #[serde(default)]
+    pub sleep: SleepOptions,
+}
+
+/// When a seed at rest is skipped ("asleep"): not integrated, and its contacts with other
+/// sleeping seeds and with still walls keep their last force. It wakes when a seed moving faster
+/// than `speed`, or a moving wall, touches it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SleepOptions {
+    /// A seed is calm while its centre and every point of its bounding sphere move slower than
+    /// this (m/s); 0 turns sleeping off.
+    pub speed: f64,
+    /// How long a seed must stay calm before it falls asleep (s).
+    pub calm_time: f64,
 }
 
 fn default_max_overlap() -> f64 {
@@ -59,6 +76,7 @@ impl Default for ContactOptions {
             attractive: AttractiveForce::Clamp,
             rolling: RollingOptions::default(),
             max_overlap_fraction: default_max_overlap(),
+            sleep: SleepOptions::default(),
         }
     }
 }
@@ -136,6 +154,10 @@ pub struct Bodies {
     pub handle: Vec<RigidBodyHandle>,
     /// The Rapier compound collider.
     pub collider: Vec<ColliderHandle>,
+    /// Skipped while at rest (see `SleepOptions`).
+    pub asleep: Vec<bool>,
+    /// Consecutive steps the body has been calm (see `SleepOptions`).
+    pub calm_steps: Vec<u32>,
 }
 
 impl Bodies {
@@ -266,6 +288,17 @@ impl World {
             true,
             true,
         )?;
+        check_range("sleep.speed", options.sleep.speed, 0.0, 0.1, true, true)?;
+        if options.sleep.speed > 0.0 {
+            check_range(
+                "sleep.calm_time",
+                options.sleep.calm_time,
+                0.0,
+                1.0,
+                false,
+                true,
+            )?;
+        }
         let mut params = IntegrationParameters::default();
         // Broad-phase change-detection margin is 0.04 * length_unit: keep it a fraction of the skin.
         // The prediction distance is set from the margin at every sync (`lists`).
@@ -556,6 +589,8 @@ impl World {
         b.last_q.push(q);
         b.handle.push(handle);
         b.collider.push(collider);
+        b.asleep.push(false);
+        b.calm_steps.push(0);
         self.fresh.resize(id + 1, false);
         self.fresh[id] = true;
         Ok(id)

@@ -109,6 +109,11 @@ impl WallState {
         }
     }
 
+    /// Whether the wall is not moving in this step.
+    pub fn is_still(&self) -> bool {
+        self.velocity == Vec3::zeros() && self.angular_velocity == Vec3::zeros()
+    }
+
     /// Velocity of the wall's material point at world position `p`.
     pub fn velocity_at(&self, p: &Vec3) -> Vec3 {
         self.velocity + self.angular_velocity.cross(&(p - self.pose.pivot_now()))
