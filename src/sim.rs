@@ -4,7 +4,7 @@
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::contact::neighbours::{
-    pairs_that_may_touch, BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
+    BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{Error, Result};
 use crate::integrate;
@@ -154,12 +154,11 @@ const BLOCKS_PER_TASK: usize = 16;
 const PREFETCH_AHEAD: usize = 2;
 
 /// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
-/// `PREFETCH_AHEAD` further on first: each block's pairs, pre-test records and history are
-/// separate heap allocations, and waiting for them was the loop's largest stall.
+/// `PREFETCH_AHEAD` further on first: each block's pairs and history are separate heap
+/// allocations, and waiting for them was the loop's largest stall.
 fn each_prefetched<T>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
     for k in 0..chunk.len() {
         if let Some(next) = chunk.get(k + PREFETCH_AHEAD) {
-            prefetch(next.cull.as_ptr());
             prefetch(next.pairs.as_ptr());
             prefetch(next.history.as_ptr());
         }
@@ -207,9 +206,8 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
     t.max_normal_force = t.max_normal_force.max(out.normal_force);
 }
 
-/// The sphere pairs of one body pair (a < b), summed. Each listed pair is first tested in a's
-/// frame in f32 (`pairs_that_may_touch`), the few kept again in f64; only touching pairs go on
-/// to the contact law.
+/// The sphere pairs of one body pair (a < b), summed. Each listed pair is tested in a's frame
+/// (one rotation of b's sphere centre); only touching pairs go on to the contact law.
 fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     let b = c.bodies;
     let (a, bb) = (blk.key.0 as usize, blk.key.1 as usize);
@@ -225,8 +223,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         c.types[b.seed_type[bb] as usize].min_inertia,
     );
     let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
-    for k in pairs_that_may_touch(&blk.cull, &rel, &shift) {
-        let p = &blk.pairs[k];
+    for (k, p) in blk.pairs.iter().enumerate() {
         let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
         let (ca, cb) = (c.centers[p.sa as usize], c.centers[p.sb as usize]);
         let d_local = ca - (rel * cb + shift);

@@ -221,10 +221,9 @@ fn torque_free_clump_conserves_momentum_and_energy() {
     assert!(w.bodies.q[0].angle_to(&q) > 0.1);
 }
 
-/// A clump at rest on a plate stays at rest: no creep under constant-torque rolling resistance.
-#[test]
-fn clump_at_rest_on_plate_does_not_creep() {
-    let mut w = world_with(5e-6, ContactOptions::default(), 0.3);
+/// The tri clump placed just above the plate and left to settle for 0.3 s.
+fn resting_tri(options: ContactOptions) -> World {
+    let mut w = world_with(5e-6, options, 0.3);
     plate(&mut w);
     let st = w
         .add_seed_type("tri", asymmetric_clump(), "peanut")
@@ -241,6 +240,13 @@ fn clump_at_rest_on_plate_does_not_creep() {
     while w.time < 0.3 {
         sim::step(&mut w, &mut []).unwrap();
     }
+    w
+}
+
+/// A clump at rest on a plate stays at rest: no creep under constant-torque rolling resistance.
+#[test]
+fn clump_at_rest_on_plate_does_not_creep() {
+    let mut w = resting_tri(ContactOptions::default());
     let p0 = w.bodies.pos[0];
     let q0 = w.bodies.q[0];
     while w.time < 0.6 {
@@ -394,24 +400,7 @@ fn resting_with_sleep() -> World {
         },
         ..ContactOptions::default()
     };
-    let mut w = world_with(5e-6, opts, 0.3);
-    plate(&mut w);
-    let st = w
-        .add_seed_type("tri", asymmetric_clump(), "peanut")
-        .unwrap();
-    let q = UnitQuaternion::from_euler_angles(0.05, 0.02, 0.4);
-    w.add_seed(
-        st,
-        Vec3::new(0.0, 0.0, 0.0035),
-        q,
-        Vec3::zeros(),
-        Vec3::zeros(),
-    )
-    .unwrap();
-    while w.time < 0.3 {
-        sim::step(&mut w, &mut []).unwrap();
-    }
-    w
+    resting_tri(opts)
 }
 
 /// A seed at rest falls asleep, stays exactly where it is, and its contacts keep carrying its

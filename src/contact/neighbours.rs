@@ -27,64 +27,6 @@ pub struct WallPair {
     pub sphere: u32,
 }
 
-/// A listed sphere pair's pre-test in f32: sphere a's centre in a's frame, sphere b's centre in
-/// b's frame, and the radius sum plus `CULL_MARGIN`. Contiguous and small, so the contact loop
-/// rejects the pairs that are apart without touching the f64 sphere tables.
-pub type CullPair = [f32; 8];
-
-/// Slack added to the f32 pre-test's radius sum (m): far above f32 rounding on centimetre
-/// coordinates (~1e-8 m), far below the skin; a pair it keeps is decided in f64.
-pub const CULL_MARGIN: f64 = 1.0e-6;
-
-/// The pre-test record of spheres (`ca`, `ra`) of a and (`cb`, `rb`) of b, body frames.
-pub fn cull_pair(ca: &Vec3, ra: f64, cb: &Vec3, rb: f64) -> CullPair {
-    let f = |x: f64| x as f32;
-    [
-        f(ca.x),
-        f(ca.y),
-        f(ca.z),
-        f(cb.x),
-        f(cb.y),
-        f(cb.z),
-        f(ra + rb + CULL_MARGIN),
-        0.0,
-    ]
-}
-
-/// Bit j of the result is set when pair j of `chunk` (at most 64) may touch with b placed in a's
-/// frame by x = `rot` x_b + `shift` (`rot` column-major); the f32 pre-test of the contact loop.
-pub fn may_touch(chunk: &[CullPair], rot: &[f32; 9], shift: &[f32; 3]) -> u64 {
-    let mut mask = 0u64;
-    for (j, g) in chunk.iter().enumerate() {
-        let dx = g[0] - (rot[0] * g[3] + rot[3] * g[4] + rot[6] * g[5] + shift[0]);
-        let dy = g[1] - (rot[1] * g[3] + rot[4] * g[4] + rot[7] * g[5] + shift[1]);
-        let dz = g[2] - (rot[2] * g[3] + rot[5] * g[4] + rot[8] * g[5] + shift[2]);
-        mask |= ((dx * dx + dy * dy + dz * dz < g[6] * g[6]) as u64) << j;
-    }
-    mask
-}
-
-/// Indices (ascending) of the pairs of `cull` that may touch with b placed in a's frame by
-/// x = `rot` x_b + `shift`: the f32 pre-test, 64 pairs at a time.
-pub fn pairs_that_may_touch<'a>(
-    cull: &'a [CullPair],
-    rot: &Matrix3<f64>,
-    shift: &Vec3,
-) -> impl Iterator<Item = usize> + 'a {
-    let rot32: [f32; 9] = std::array::from_fn(|k| rot.as_slice()[k] as f32);
-    let shift32 = [shift.x as f32, shift.y as f32, shift.z as f32];
-    cull.chunks(64).enumerate().flat_map(move |(chunk, pairs)| {
-        let mut mask = may_touch(pairs, &rot32, &shift32);
-        std::iter::from_fn(move || {
-            (mask != 0).then(|| {
-                let j = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                64 * chunk + j
-            })
-        })
-    })
-}
-
 /// The contact history of one touching pair.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct History {
@@ -110,8 +52,6 @@ pub struct PairBlock<T> {
     pub next_history: Vec<(u32, History)>,
     /// What the block's touching pairs add up to in the current step.
     pub total: BlockTotal,
-    /// Seed blocks: the f32 pre-test of each pair, in `pairs` order; empty for wall blocks.
-    pub cull: Vec<CullPair>,
 }
 
 impl<T: Copy + Ord> PairBlock<T> {
@@ -133,7 +73,6 @@ impl<T: Copy + Ord> PairBlock<T> {
             history,
             next_history: Vec::new(),
             total: old.map_or_else(BlockTotal::default, |o| o.total),
-            cull: Vec::new(),
         }
     }
 }
@@ -315,25 +254,5 @@ mod tests {
         cur.keep(1, h(4.0));
         assert_eq!(cur.take(2), History::default());
         assert_eq!(next, vec![(1, h(4.0))]);
-    }
-
-    #[test]
-    fn f32_pre_test_keeps_touching_pairs_and_drops_far_ones() {
-        let (ca, cb) = (
-            Vec3::new(0.004, 0.001, -0.002),
-            Vec3::new(-0.003, 0.002, 0.001),
-        );
-        let rot = nalgebra::Rotation3::from_euler_angles(0.3, -1.1, 2.0).into_inner();
-        let rot32: [f32; 9] = std::array::from_fn(|k| rot.as_slice()[k] as f32);
-        let place = |shift: &Vec3| -> f64 { (ca - (rot * cb + shift)).norm() };
-        let base = Vec3::new(0.01, -0.02, 0.005);
-        let d0 = place(&base);
-        // radii so that the f64 gap is -1e-9 (touching) and +1e-5 m (apart, beyond the margin)
-        for (gap, expect) in [(-1.0e-9, 1u64), (1.0e-5, 0u64)] {
-            let r = 0.5 * (d0 - gap);
-            let g = cull_pair(&ca, r, &cb, r);
-            let s32 = [base.x as f32, base.y as f32, base.z as f32];
-            assert_eq!(may_touch(&[g], &rot32, &s32), expect, "gap {gap}");
-        }
     }
 }

@@ -21,7 +21,7 @@ use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Owner, World};
 use crate::contact::neighbours::{
-    cull_pair, merge_by_key, sphere_pairs_within, Incidence, PairBlock, SpherePair, WallPair,
+    merge_by_key, sphere_pairs_within, Incidence, PairBlock, SpherePair, WallPair,
 };
 use crate::world::walls::WallShape;
 use crate::Vec3;
@@ -267,22 +267,7 @@ impl World {
             })
             .collect();
         pairs.sort_unstable();
-        let sphere = |k: u32| {
-            (
-                &self.sphere_centers[k as usize],
-                self.sphere_radii[k as usize],
-            )
-        };
-        let cull = pairs
-            .iter()
-            .map(|p| {
-                let ((ca, ra), (cb, rb)) = (sphere(p.sa), sphere(p.sb));
-                cull_pair(ca, ra, cb, rb)
-            })
-            .collect();
-        let mut block = PairBlock::new((a, b), coeff, pairs, old);
-        block.cull = cull;
-        (watch, Some(block))
+        (watch, Some(PairBlock::new((a, b), coeff, pairs, old)))
     }
 
     /// The block of wall `w` and seed `i` and its record.
