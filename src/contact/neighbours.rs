@@ -1,5 +1,5 @@
 //! Neighbour lists: the sphere pairs (and sphere-wall pairs) that may touch before the next
-//! rebuild, found per candidate body pair with a body-frame grid of each clump's surface spheres.
+//! rebuild, found per candidate body pair by traversing the two clumps' sphere trees together.
 //!
 //! The lists carry the contact history (tangential displacement, rolling spring), which
 //! survives rebuilds: both lists are kept sorted by key and merged.
