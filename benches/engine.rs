@@ -85,15 +85,14 @@ fn main() {
             .unwrap()
     };
     let mut w = pool(2).install(|| settled_bed(seeds, spheres));
-    let listed: usize = w.pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
-        + w.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>();
+    let listed = w.listed_pairs();
+    let seed_listed: usize = w.pairs.iter().map(|b| b.pairs.len()).sum();
     let stats = sim::compute_forces(&mut w).unwrap();
     println!(
-        "blocks: {} seed-seed ({} listed pairs), {} seed-wall ({} listed)",
+        "blocks: {} seed-seed ({seed_listed} listed pairs), {} seed-wall ({} listed)",
         w.pairs.len(),
-        w.pairs.iter().map(|b| b.pairs.len()).sum::<usize>(),
         w.wall_pairs.len(),
-        w.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
+        listed - seed_listed
     );
     let active = stats.contacts + stats.wall_contacts;
     let kernel = |w: &mut World, n: usize| {

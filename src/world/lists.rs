@@ -526,11 +526,10 @@ fn replace_records<T>(
 /// became empty are removed and new ones inserted. Returns whether the list changed shape.
 fn apply_in_place<T>(
     blocks: &mut Vec<PairBlock<T>>,
-    rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
+    mut rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
 ) -> bool {
     let (mut added, mut removed) = (Vec::new(), Vec::new());
-    let mut rebuilt = rebuilt;
-    rebuilt.sort_unstable_by_key(|r| r.0);
+    rebuilt.sort_unstable_by_key(|r| r.0); // rebuilt and lost keys come as two sorted runs
     for (key, blk) in rebuilt {
         match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
             (Ok(p), Some(b)) => blocks[p] = b,

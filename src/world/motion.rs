@@ -137,11 +137,6 @@ impl Motion {
             && self.spins.iter().all(|s| s.rate == 0.0)
     }
 
-    /// Whether the wall moves at time `t` (a translation or a spin segment is running).
-    pub fn is_moving(&self, t: f64) -> bool {
-        self.velocity(t) != Vec3::zeros() || self.angular_velocity(t) != Vec3::zeros()
-    }
-
     /// Check the segments; errors name the field under `path`.
     pub fn validate(&self, path: &str) -> Result<()> {
         for (i, s) in self.translations.iter().enumerate() {

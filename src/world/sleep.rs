@@ -8,6 +8,7 @@
 //! woken seed counts as calm, so one touch does not wake a whole resting pile in a cascade;
 //! it wakes its neighbours only once it moves.
 
+use super::walls::WallState;
 use super::World;
 use crate::Vec3;
 
@@ -67,9 +68,20 @@ impl World {
                 wake(b, c);
             }
         }
-        let t = self.time;
+        // a wall's blocks are contiguous (sorted by key): its state is evaluated once per run
+        let mut wall: Option<(u32, bool)> = None;
         for blk in self.wall_pairs.iter().filter(|k| k.total.contacts > 0) {
-            if self.walls[blk.key.0 as usize].motion.is_moving(t) {
+            let w = blk.key.0;
+            let still = match wall {
+                Some((k, still)) if k == w => still,
+                _ => {
+                    let (spec, pose) = (&self.walls[w as usize], &self.wall_pose[w as usize]);
+                    let still = WallState::of(spec, pose, self.time).is_still();
+                    wall = Some((w, still));
+                    still
+                }
+            };
+            if !still {
                 wake(b, blk.key.1 as usize);
             }
         }
