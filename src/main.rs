@@ -36,6 +36,7 @@ enum Command {
 }
 
 fn main() {
+    clumpdem::sim::run_parallel_loops_here();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Clump(a) => cli::clump::run(a),

@@ -4,7 +4,7 @@
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::contact::neighbours::{
-    BlockTotal, History, HistoryCursor, PairBlock, SpherePair, WallPair,
+    gap_down, BlockTotal, BuiltPose, History, Listed, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{Error, Result};
 use crate::integrate;
@@ -14,6 +14,7 @@ use crate::world::walls::WallState;
 use crate::world::World;
 use crate::world::{Bodies, SeedType, Wall};
 use crate::Vec3;
+use nalgebra::Matrix3;
 
 /// What one step saw.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -26,6 +27,15 @@ pub struct StepStats {
     pub max_overlap: f64,
     /// Largest normal force of a single contact (N).
     pub max_normal_force: f64,
+}
+
+/// Make the calling thread worker 0 of rayon's global pool (call first thing in `main`): a run
+/// on it then starts its parallel loops in place, instead of handing each one to a pool thread
+/// and sleeping until it is done, several times a step. Does nothing when the pool exists.
+pub fn run_parallel_loops_here() {
+    let _ = rayon::ThreadPoolBuilder::new()
+        .use_current_thread()
+        .build_global();
 }
 
 /// Advance the world by one step, running `factories` first. Fails with the step, the body
@@ -111,17 +121,19 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         .zip(&world.wall_pose)
         .map(|(w, pose)| WallState::of(w, pose, world.time))
         .collect();
+    let mut snaps = std::mem::take(&mut world.snaps);
+    snapshot(&world.bodies, &world.seed_types, &mut snaps);
     let ctx = Ctx {
-        bodies: &world.bodies,
+        snaps: &snaps,
         centers: &world.sphere_centers,
         radii: &world.sphere_radii,
-        types: &world.seed_types,
         coeffs: &world.coeffs,
         walls: &world.walls,
         walls_now: &walls_now,
         rolling: world.options.rolling,
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
+        rebase_at: REBASE_SKINS * world.skin,
     };
     world
         .pairs
@@ -131,6 +143,7 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         .wall_pairs
         .par_chunks_mut(BLOCKS_PER_TASK)
         .for_each(|chunk| each_prefetched(chunk, |blk| blk.total = wall_block(&ctx, blk)));
+    world.snaps = snaps;
     let stats = gather(world);
     let seed_worst = world.pairs.iter().find_map(|b| b.total.worst);
     let worst = seed_worst.or_else(|| world.wall_pairs.iter().find_map(|b| b.total.worst));
@@ -147,6 +160,11 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     Ok(stats)
 }
 
+/// A seed block's gaps are re-measured once the bodies have moved this many skins relative to
+/// each other since they were measured: the near prefix then holds only the pairs that touch
+/// or nearly do, and a block of seeds resting together is scanned in a few pairs.
+const REBASE_SKINS: f64 = 0.25;
+
 /// Blocks one parallel task evaluates in order.
 const BLOCKS_PER_TASK: usize = 16;
 
@@ -156,11 +174,10 @@ const PREFETCH_AHEAD: usize = 2;
 /// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
 /// `PREFETCH_AHEAD` further on first: each block's pairs and history are separate heap
 /// allocations, and waiting for them was the loop's largest stall.
-fn each_prefetched<T>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
+fn each_prefetched<T: Listed>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
     for k in 0..chunk.len() {
         if let Some(next) = chunk.get(k + PREFETCH_AHEAD) {
             prefetch(next.pairs.as_ptr());
-            prefetch(next.history.as_ptr());
         }
         f(&mut chunk[k]);
     }
@@ -178,18 +195,72 @@ fn prefetch<T>(p: *const T) {
     let _ = p;
 }
 
+/// What the contact loops read of one body, packed in three cache lines: the blocks visit
+/// their second bodies in no order, and the structure-of-arrays state cost a miss per field.
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+pub struct BodySnap {
+    /// Rotation body -> world.
+    rot: Matrix3<f64>,
+    /// Centre of mass (m).
+    pos: Vec3,
+    /// Velocity (m/s).
+    vel: Vec3,
+    /// Angular velocity (rad/s).
+    omega: Vec3,
+    /// Mass (kg).
+    mass: f64,
+    /// Smallest principal inertia (kg m^2).
+    min_inertia: f64,
+    /// Bounding radius of the clump (m).
+    rho: f64,
+    /// Accumulated path (m).
+    path: f64,
+    /// Skipped at rest (`SleepOptions`).
+    asleep: bool,
+}
+
+/// The contact loops' view of every body (dead ones included, never listed).
+fn snapshot(b: &Bodies, types: &[SeedType], out: &mut Vec<BodySnap>) {
+    out.clear();
+    out.extend((0..b.pos.len()).map(|i| {
+        let t = &types[b.seed_type[i] as usize];
+        BodySnap {
+            rot: b.rot[i],
+            pos: b.pos[i],
+            vel: b.vel[i],
+            omega: b.omega[i],
+            mass: b.mass[i],
+            min_inertia: t.min_inertia,
+            rho: t.bounding_radius,
+            path: b.path[i],
+            asleep: b.asleep[i],
+        }
+    }));
+}
+
+impl BodySnap {
+    /// Pose of body `o` in this body's frame: x_self = rot x_o + shift.
+    #[inline]
+    fn relative_pose(&self, o: &BodySnap) -> (Matrix3<f64>, Vec3) {
+        let t = self.rot.transpose();
+        (t * o.rot, t * (o.pos - self.pos))
+    }
+}
+
 /// Read-only state the contact loops need.
 struct Ctx<'a> {
-    bodies: &'a Bodies,
+    snaps: &'a [BodySnap],
     centers: &'a [Vec3],
     radii: &'a [f64],
-    types: &'a [SeedType],
     coeffs: &'a [PairCoefficients],
     walls: &'a [Wall],
     walls_now: &'a [WallState],
     rolling: RollingOptions,
     dt: f64,
     frac: f64,
+    /// Relative motion since a seed block's build beyond which its gaps are re-measured (m).
+    rebase_at: f64,
 }
 
 /// Add one contact's output to a block total.
@@ -206,122 +277,142 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
     t.max_normal_force = t.max_normal_force.max(out.normal_force);
 }
 
-/// The sphere pairs of one body pair (a < b), summed. Each listed pair is tested in a's frame
-/// (one rotation of b's sphere centre); only touching pairs go on to the contact law.
+/// The sphere pairs of one body pair (a < b), summed. Only the near pairs (`PairBlock::near`)
+/// are tested, each in a's frame (one rotation of b's sphere centre); only touching pairs go on
+/// to the contact law.
 fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
-    let b = c.bodies;
-    let (a, bb) = (blk.key.0 as usize, blk.key.1 as usize);
-    if b.asleep[a] && b.asleep[bb] {
+    let key = blk.key;
+    let (a, b) = (&c.snaps[key.0 as usize], &c.snaps[key.1 as usize]);
+    if a.asleep && b.asleep {
         return blk.total; // at rest together: the last force holds (`SleepOptions`)
     }
     let mut t = BlockTotal::default();
-    let (rel, shift) = b.relative_pose(a, bb);
+    let (rel, shift) = a.relative_pose(b);
     let coeffs = &c.coeffs[blk.coeff as usize];
-    let m_eff = reduced(b.mass[a], b.mass[bb]);
-    let (inertia_a, inertia_b) = (
-        c.types[b.seed_type[a] as usize].min_inertia,
-        c.types[b.seed_type[bb] as usize].min_inertia,
-    );
-    let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
-    for (k, p) in blk.pairs.iter().enumerate() {
+    let m_eff = reduced(a.mass, b.mass);
+    // only the pairs whose build gap the relative motion since the build may have closed
+    let mut moved = blk.since.moved(&rel, &shift, b.rho);
+    if moved > c.rebase_at {
+        rebase(blk, c, &rel, &shift);
+        moved = 0.0;
+    }
+    for p in blk.to_test(moved) {
         let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
         let (ca, cb) = (c.centers[p.sa as usize], c.centers[p.sb as usize]);
         let d_local = ca - (rel * cb + shift);
         let dist2 = d_local.norm_squared();
         let rsum = ra + rb;
         if dist2 >= rsum * rsum {
+            p.history = History::default();
             continue;
         }
         let dist = dist2.sqrt();
-        let n = b.rot[a] * (d_local / dist);
+        let n = a.rot * (d_local / dist);
         let delta = rsum - dist;
-        let xa = b.pos[a] + b.rot[a] * ca;
+        let xa = a.pos + a.rot * ca;
         let cp = xa - n * (ra - 0.5 * delta);
-        let (arm_a, arm_b) = (cp - b.pos[a], cp - b.pos[bb]);
-        let v_rel = (b.vel[a] + b.omega[a].cross(&arm_a)) - (b.vel[bb] + b.omega[bb].cross(&arm_b));
+        let (arm_a, arm_b) = (cp - a.pos, cp - b.pos);
+        let v_rel = (a.vel + a.omega.cross(&arm_a)) - (b.vel + b.omega.cross(&arm_b));
         let input = ContactInput {
             n,
             delta,
             r_eff: reduced(ra, rb),
             m_eff,
             v_rel,
-            w_a: b.omega[a],
-            w_b: b.omega[bb],
+            w_a: a.omega,
+            w_b: b.omega,
             arm_a,
             arm_b,
-            inertia_a,
-            inertia_b,
-            mass_a: b.mass[a],
-            mass_b: b.mass[bb],
+            inertia_a: a.min_inertia,
+            inertia_b: b.min_inertia,
+            mass_a: a.mass,
+            mass_b: b.mass,
             dt: c.dt,
         };
-        let mut h = hist.take(k as u32);
+        let h = &mut p.history;
         let out = contact_force(coeffs, &c.rolling, &input, &mut h.shear, &mut h.roll);
-        hist.keep(k as u32, h);
         add(&mut t, &out, delta);
         if delta > c.frac * ra.min(rb) && t.worst.is_none() {
-            t.worst = Some((blk.key.0, delta, ra.min(rb)));
+            t.worst = Some((key.0, delta, ra.min(rb)));
         }
     }
-    std::mem::swap(&mut blk.history, &mut blk.next_history);
     t
 }
 
-/// The sphere-wall pairs of one (wall, body), summed; `torque_b` is the torque on the wall
-/// about its current pivot.
+/// Re-measure a seed block's gaps at the bodies' current relative pose (`rel`, `shift`) and
+/// re-sort it, history moving with the pairs, so that its near prefix is short again.
+fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, rel: &Matrix3<f64>, shift: &Vec3) {
+    for p in blk.pairs.iter_mut() {
+        let (sa, sb) = (p.sa as usize, p.sb as usize);
+        let dist = (c.centers[sa] - (rel * c.centers[sb] + shift)).norm();
+        p.gap = gap_down(dist - c.radii[sa] - c.radii[sb]);
+    }
+    blk.resort(BuiltPose {
+        rot: *rel,
+        shift: *shift,
+    });
+}
+
+/// The sphere-wall pairs of one (wall, body) that may touch, summed; `torque_b` is the torque on
+/// the wall about its current pivot.
 fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
-    let b = c.bodies;
-    let (w, i) = (blk.key.0 as usize, blk.key.1 as usize);
-    let wall = &c.walls[w];
-    let now = &c.walls_now[w];
-    if b.asleep[i] && now.is_still() {
+    let b = &c.snaps[blk.key.1 as usize];
+    let wall = &c.walls[blk.key.0 as usize];
+    let now = &c.walls_now[blk.key.0 as usize];
+    if b.asleep && now.is_still() {
         return blk.total; // a seed at rest on a still wall: the last force holds
     }
     let mut t = BlockTotal::default();
     let coeffs = &c.coeffs[blk.coeff as usize];
-    let inertia_a = c.types[b.seed_type[i] as usize].min_inertia;
-    let mut hist = HistoryCursor::new(&blk.history, &mut blk.next_history);
-    for (k, p) in blk.pairs.iter().enumerate() {
+    // a wall that never moves: only the spheres the seed's path since the build may have
+    // brought to it; a moving one: all
+    let moved = match wall.motion.is_fixed() {
+        true => b.path - blk.since,
+        false => f64::INFINITY,
+    };
+    let key = blk.key;
+    for p in blk.to_test(moved) {
         let r = c.radii[p.sphere as usize];
-        let x = b.pos[i] + b.rot[i] * c.centers[p.sphere as usize];
+        let x = b.pos + b.rot * c.centers[p.sphere as usize];
         let hit = match wall.hit_at(now, &x, r, 0.0) {
             Some(h) if h.gap < 0.0 => h,
-            _ => continue,
+            _ => {
+                p.history = History::default();
+                continue;
+            }
         };
         let delta = -hit.gap;
         let n = hit.normal;
         let cp = x - n * (r - 0.5 * delta);
-        let arm_a = cp - b.pos[i];
-        let v_rel = b.vel[i] + b.omega[i].cross(&arm_a) - now.velocity_at(&cp);
+        let arm_a = cp - b.pos;
+        let v_rel = b.vel + b.omega.cross(&arm_a) - now.velocity_at(&cp);
         let input = ContactInput {
             n,
             delta,
             r_eff: r,
-            m_eff: b.mass[i],
+            m_eff: b.mass,
             v_rel,
-            w_a: b.omega[i],
+            w_a: b.omega,
             w_b: now.angular_velocity,
             arm_a,
             arm_b: Vec3::zeros(),
-            inertia_a,
+            inertia_a: b.min_inertia,
             inertia_b: f64::INFINITY,
-            mass_a: b.mass[i],
+            mass_a: b.mass,
             mass_b: f64::INFINITY,
             dt: c.dt,
         };
-        let mut h: History = hist.take(k as u32);
+        let h = &mut p.history;
         let mut out = contact_force(coeffs, &c.rolling, &input, &mut h.shear, &mut h.roll);
-        hist.keep(k as u32, h);
         // the wall's share: reaction force at the contact point, and the opposite of the
         // torque the law applies about a's centre beyond the force's lever
         out.torque_b = -((cp - now.pose.pivot_now()).cross(&out.force) + out.torque_a
             - arm_a.cross(&out.force));
         add(&mut t, &out, delta);
         if delta > c.frac * r && t.worst.is_none() {
-            t.worst = Some((blk.key.1, delta, r));
+            t.worst = Some((key.1, delta, r));
         }
     }
-    std::mem::swap(&mut blk.history, &mut blk.next_history);
     t
 }
 

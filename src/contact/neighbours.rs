@@ -10,22 +10,127 @@ use super::tree::SphereTree;
 use crate::Vec3;
 
 /// A sphere pair of a body pair's block that may touch (indices into the flat surface-sphere
-/// table). Kept to 8 bytes: the contact loop streams every listed pair each step, while only
-/// the touching few carry history.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+/// table), its surface gap at the block's build and its contact history. A block's pairs are
+/// sorted by that gap, so the contact loop reads only the prefix the bodies' relative motion
+/// since the build may have closed (`PairBlock::near`), history included.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpherePair {
     /// Sphere of body a.
     pub sa: u32,
     /// Sphere of body b.
     pub sb: u32,
+    /// Surface gap at the build (m), rounded down (negative when touching).
+    pub gap: f32,
+    /// Contact history (zero unless the pair touched in the last step).
+    pub history: History,
 }
 
-/// A sphere of a body that may touch a wall (index into the flat surface-sphere table).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+/// A sphere of a body that may touch a wall (index into the flat surface-sphere table), its
+/// gap to the wall at the block's build and its contact history.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallPair {
     /// The sphere.
     pub sphere: u32,
+    /// Gap to the wall at the build (m), rounded down (negative when touching).
+    pub gap: f32,
+    /// Contact history (zero unless the pair touched in the last step).
+    pub history: History,
 }
+
+/// A listed pair: which spheres it joins (history follows it across rebuilds) and its gap at
+/// the build, by which a block is sorted.
+pub trait Listed: Copy {
+    /// What the pair is, whatever its gap.
+    type Id: Ord + Copy;
+    /// Where the block was built, to bound the motion since (`PairBlock::since`).
+    type Since: Copy + std::fmt::Debug + PartialEq + Default;
+    /// The pair's identity.
+    fn id(&self) -> Self::Id;
+    /// Its surface gap at the build (m).
+    fn gap(&self) -> f32;
+    /// Its contact history.
+    fn history(&self) -> History;
+    /// Its contact history, to update.
+    fn history_mut(&mut self) -> &mut History;
+}
+
+impl Listed for SpherePair {
+    type Id = (u32, u32);
+    type Since = BuiltPose;
+    fn id(&self) -> (u32, u32) {
+        (self.sa, self.sb)
+    }
+    fn gap(&self) -> f32 {
+        self.gap
+    }
+    fn history(&self) -> History {
+        self.history
+    }
+    fn history_mut(&mut self) -> &mut History {
+        &mut self.history
+    }
+}
+
+impl Listed for WallPair {
+    type Id = u32;
+    type Since = f64;
+    fn id(&self) -> u32 {
+        self.sphere
+    }
+    fn gap(&self) -> f32 {
+        self.gap
+    }
+    fn history(&self) -> History {
+        self.history
+    }
+    fn history_mut(&mut self) -> &mut History {
+        &mut self.history
+    }
+}
+
+/// A body pair's relative pose at its block's build: b's frame -> a's frame, and b's centre in
+/// a's frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuiltPose {
+    /// Rotation b -> a.
+    pub rot: Matrix3<f64>,
+    /// b's centre in a's frame (m).
+    pub shift: Vec3,
+}
+
+impl Default for BuiltPose {
+    fn default() -> Self {
+        BuiltPose {
+            rot: Matrix3::identity(),
+            shift: Vec3::zeros(),
+        }
+    }
+}
+
+impl BuiltPose {
+    /// A bound of how far any point within `rho` of b's centre has moved in a's frame since the
+    /// build, b now at (`rot`, `shift`): a turn by t moves it 2 rho sin(t/2) = rho |R - R0|_F /
+    /// sqrt 2.
+    #[inline]
+    pub fn moved(&self, rot: &Matrix3<f64>, shift: &Vec3, rho: f64) -> f64 {
+        let turn = (rot - self.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
+        (shift - self.shift).norm() + rho * turn
+    }
+}
+
+/// A gap as stored in a listed pair: an f32 no larger than `gap`.
+pub fn gap_down(gap: f64) -> f32 {
+    let g = gap as f32;
+    if g as f64 > gap {
+        g.next_down()
+    } else {
+        g
+    }
+}
+
+/// Headroom of the near-pair test over rounding in the motion bound (m): a pair is tested when
+/// its build gap is below the motion plus this.
+const NEAR_SLACK: f64 = 1e-9;
 
 /// The contact history of one touching pair.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -36,77 +141,98 @@ pub struct History {
     pub roll: Vec3,
 }
 
-/// The listed pairs of one body pair (or one wall and one body), sorted, with the history of
-/// those that touch. A partial rebuild replaces whole blocks, so it costs O(blocks), not O(pairs).
+/// The listed pairs of one body pair (or one wall and one body), sorted by their gap at the
+/// build, each with its history. A partial rebuild replaces whole blocks, so it costs
+/// O(blocks), not O(pairs).
 #[derive(Clone, Debug, PartialEq)]
-pub struct PairBlock<T> {
+pub struct PairBlock<T: Listed> {
     /// (body a, body b) with a < b, or (wall, body).
     pub key: (u32, u32),
     /// Index of the material-pair coefficients.
     pub coeff: u32,
-    /// The pairs, sorted.
+    /// Pairs tested in the last step (a prefix): history past it is zero.
+    pub tested: u32,
+    /// The pairs, by gap at the build (ties by identity).
     pub pairs: Vec<T>,
-    /// History of the pairs that touched in the last step: (index into `pairs`, history), by index.
-    pub history: Vec<(u32, History)>,
-    /// Scratch for the next step's history (swapped with `history`: no allocation per step).
-    pub next_history: Vec<(u32, History)>,
+    /// Where the block was built (seed pairs: the relative pose; wall pairs: the seed's path).
+    pub since: T::Since,
     /// What the block's touching pairs add up to in the current step.
     pub total: BlockTotal,
 }
 
-impl<T: Copy + Ord> PairBlock<T> {
-    /// A block of sorted `pairs` taking over the history of the same pairs in `old`, and its
-    /// last total (which a block of sleeping seeds keeps, `SleepOptions`).
-    pub fn new(key: (u32, u32), coeff: u32, pairs: Vec<T>, old: Option<&PairBlock<T>>) -> Self {
-        let mut history = Vec::new();
+impl<T: Listed> PairBlock<T> {
+    /// A block of `pairs` (sorted here by gap) built at `since`, taking over the history of the
+    /// same pairs in `old`, and its last total (which a block of sleeping seeds keeps,
+    /// `SleepOptions`).
+    pub fn new(
+        key: (u32, u32),
+        coeff: u32,
+        mut pairs: Vec<T>,
+        since: T::Since,
+        old: Option<&PairBlock<T>>,
+    ) -> Self {
+        sort_by_gap(&mut pairs);
         if let Some(old) = old {
-            for &(k, h) in &old.history {
-                if let Ok(j) = pairs.binary_search(&old.pairs[k as usize]) {
-                    history.push((j as u32, h));
+            let mut carried: Vec<(T::Id, History)> = old.pairs[..old.tested as usize]
+                .iter()
+                .map(|p| (p.id(), p.history()))
+                .filter(|(_, h)| *h != History::default())
+                .collect();
+            carried.sort_unstable_by_key(|e| e.0);
+            if !carried.is_empty() {
+                for p in pairs.iter_mut() {
+                    if let Ok(j) = carried.binary_search_by_key(&p.id(), |e| e.0) {
+                        *p.history_mut() = carried[j].1;
+                    }
                 }
             }
         }
         PairBlock {
             key,
             coeff,
+            tested: pairs.len() as u32,
             pairs,
-            history,
-            next_history: Vec::new(),
+            since,
             total: old.map_or_else(BlockTotal::default, |o| o.total),
         }
     }
+
+    /// Sort the pairs again after their gaps were re-measured at `since` (history moves with
+    /// them).
+    pub fn resort(&mut self, since: T::Since) {
+        sort_by_gap(&mut self.pairs);
+        self.since = since;
+        self.tested = self.pairs.len() as u32;
+    }
+
+    /// How many pairs may touch now, the block's spheres having moved at most `moved` relative
+    /// to each other since the build: those whose build gap is below it (a prefix of `pairs`).
+    #[inline]
+    pub fn near(&self, moved: f64) -> usize {
+        let reach = moved + NEAR_SLACK;
+        self.pairs.partition_point(|p| (p.gap() as f64) < reach)
+    }
+
+    /// The pairs to test this step, the bodies having moved `moved` relative to each other since
+    /// the build: the near prefix. The history of the pairs tested last step but not now is
+    /// cleared (they cannot touch).
+    #[inline]
+    pub fn to_test(&mut self, moved: f64) -> &mut [T] {
+        let n = self.near(moved);
+        let last = self.tested as usize;
+        if last > n {
+            self.pairs[n..last]
+                .iter_mut()
+                .for_each(|p| *p.history_mut() = History::default());
+        }
+        self.tested = n as u32;
+        &mut self.pairs[..n]
+    }
 }
 
-/// Walks a block's history alongside its pairs in one step: hands out the history of each
-/// touching pair (zero for a new contact) and collects the next step's.
-pub struct HistoryCursor<'a> {
-    old: &'a [(u32, History)],
-    at: usize,
-    next: &'a mut Vec<(u32, History)>,
-}
-
-impl<'a> HistoryCursor<'a> {
-    /// Start a step over `old`, writing into `next` (cleared).
-    pub fn new(old: &'a [(u32, History)], next: &'a mut Vec<(u32, History)>) -> Self {
-        next.clear();
-        HistoryCursor { old, at: 0, next }
-    }
-
-    /// The history of touching pair `k` (pairs must be visited in increasing `k`).
-    pub fn take(&mut self, k: u32) -> History {
-        while self.at < self.old.len() && self.old[self.at].0 < k {
-            self.at += 1;
-        }
-        match self.old.get(self.at) {
-            Some(&(j, h)) if j == k => h,
-            _ => History::default(),
-        }
-    }
-
-    /// Keep the updated history of touching pair `k`.
-    pub fn keep(&mut self, k: u32, h: History) {
-        self.next.push((k, h));
-    }
+/// Sort listed pairs by gap at the build, ties by identity (deterministic).
+fn sort_by_gap<T: Listed>(pairs: &mut [T]) {
+    pairs.sort_unstable_by(|x, y| x.gap().total_cmp(&y.gap()).then(x.id().cmp(&y.id())));
 }
 
 /// The sum of one block's contacts in one step (summed in pair order: deterministic).
@@ -148,7 +274,7 @@ pub struct Incidence {
 
 impl Incidence {
     /// The incidence of `n` bodies in blocks keyed (a, b) (`both`) or (wall, body) (not `both`).
-    pub fn of<T>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
+    pub fn of<T: Listed>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
         let mut starts = vec![0u32; n + 1];
         // (body, side): a seed block has both bodies, a wall block only its seed (side 0)
         let sides = |b: &PairBlock<T>| {
@@ -242,17 +368,46 @@ mod tests {
             shear: Vec3::repeat(x),
             roll: Vec3::zeros(),
         };
-        let p = |sa, sb| SpherePair { sa, sb };
-        let mut old = PairBlock::new((0, 1), 0, vec![p(1, 0), p(3, 0), p(5, 2)], None);
-        old.history = vec![(0, h(1.0)), (1, h(3.0))];
-        let new = PairBlock::new((0, 1), 0, vec![p(0, 0), p(3, 0), p(4, 0)], Some(&old));
-        assert_eq!(new.history, vec![(1, h(3.0))]);
-        let mut next = Vec::new();
-        let mut cur = HistoryCursor::new(&new.history, &mut next);
-        assert_eq!(cur.take(0), History::default());
-        assert_eq!(cur.take(1), h(3.0));
-        cur.keep(1, h(4.0));
-        assert_eq!(cur.take(2), History::default());
-        assert_eq!(next, vec![(1, h(4.0))]);
+        let p = |sa, sb, gap, x| SpherePair {
+            sa,
+            sb,
+            gap,
+            history: h(x),
+        };
+        let at = BuiltPose::default();
+        let old_pairs = vec![p(1, 0, 0.0, 1.0), p(3, 0, 1.0, 3.0), p(5, 2, 2.0, 0.0)];
+        let old = PairBlock::new((0, 1), 0, old_pairs, at, None);
+        // (3, 0) is now the nearest pair: its history moves with it; (1, 0) is gone
+        let new_pairs = vec![p(0, 0, 0.5, 0.0), p(3, 0, -1.0, 0.0), p(4, 0, 0.7, 0.0)];
+        let mut new = PairBlock::new((0, 1), 0, new_pairs, at, Some(&old));
+        let ids: Vec<_> = new.pairs.iter().map(|q| (q.sa, q.history)).collect();
+        assert_eq!(ids, vec![(3, h(3.0)), (0, h(0.0)), (4, h(0.0))]);
+        // only pairs whose build gap the motion may have closed are near
+        assert_eq!(new.near(0.0), 1);
+        assert_eq!(new.near(0.6), 2);
+        assert_eq!(new.near(10.0), 3);
+        // pairs tested before but not now lose their history
+        new.pairs[2].history = h(7.0);
+        assert_eq!(new.to_test(10.0).len(), 3);
+        assert_eq!(new.to_test(0.0).len(), 1);
+        assert_eq!(new.pairs[2].history, History::default());
+        assert_eq!(new.pairs[0].history, h(3.0));
+    }
+
+    #[test]
+    fn stored_gaps_round_down_and_motion_bound_holds() {
+        for g in [1e-3, -2.7e-4, 0.1 + 1e-12, 3.0e-7] {
+            assert!(gap_down(g) as f64 <= g);
+            assert!((gap_down(g) as f64 - g).abs() < 1e-6 * g.abs());
+        }
+        // b turned by 0.1 rad about z and shifted 1 mm: a point 10 mm from b's centre moves
+        // by at most 1 mm + 2 (10 mm) sin(0.05)
+        let at = BuiltPose::default();
+        let rot = *nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 0.1).matrix();
+        let shift = Vec3::new(1e-3, 0.0, 0.0);
+        let bound = 1e-3 + 2.0 * 1e-2 * (0.05f64).sin();
+        assert!((at.moved(&rot, &shift, 1e-2) - bound).abs() < 1e-12);
+        let p = Vec3::new(0.0, 1e-2, 0.0);
+        assert!((rot * p + shift - p).norm() <= at.moved(&rot, &shift, 1e-2) + 1e-15);
     }
 }

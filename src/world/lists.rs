@@ -21,10 +21,14 @@ use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Owner, World};
 use crate::contact::neighbours::{
-    merge_by_key, sphere_pairs_within, Incidence, PairBlock, SpherePair, WallPair,
+    gap_down, merge_by_key, sphere_pairs_within, BuiltPose, History, Incidence, Listed, PairBlock,
+    SpherePair, WallPair,
 };
 use crate::world::walls::WallShape;
 use crate::Vec3;
+
+/// A candidate pair: (seed a, seed b) with a < b, or (wall, seed).
+type Key = (u32, u32);
 
 /// The validity record of one candidate pair's block.
 #[derive(Clone, Copy, Debug)]
@@ -43,6 +47,20 @@ pub(crate) struct Watch {
     /// Path growth that cannot use up the budget: the budget at the build, the budget minus the
     /// exact relative displacement after an exact check (so the cheap test serves again).
     slack: f64,
+}
+
+impl Watch {
+    /// A record to be overwritten by a build.
+    fn placeholder(key: (u32, u32)) -> Self {
+        Watch {
+            key,
+            rot: Matrix3::identity(),
+            shift: Vec3::zeros(),
+            budget: 0.0,
+            path0: 0.0,
+            slack: 0.0,
+        }
+    }
 }
 
 impl World {
@@ -148,8 +166,10 @@ impl World {
     /// (plane or cylinder wall, seed); (mesh, seed) pairs from the broad phase.
     fn candidate_keys(&mut self) {
         let owner = |c: u32| self.rapier.owners[c as usize];
-        let mut seeds = Vec::with_capacity(self.rapier.candidates.len());
-        let mut walls = Vec::new();
+        // the last lists' buffers, reused
+        let (mut seeds, mut walls) = (take(&mut self.seed_keys), take(&mut self.wall_keys));
+        seeds.clear();
+        walls.clear();
         for &(c1, c2) in &self.rapier.candidates {
             match (owner(c1), owner(c2)) {
                 (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => seeds.push((a.min(b), a.max(b))),
@@ -206,9 +226,17 @@ impl World {
             .collect();
         let mut blocks = take(&mut self.pairs);
         let keys = keys_changed.then_some(&self.seed_keys[..]);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 1, |k, old| {
-            self.build_seed_block(k, old)
-        });
+        let mut scratch = take(&mut self.watch_scratch);
+        let (shape, n) = refresh_blocks(
+            &mut watch,
+            &mut scratch,
+            &mut blocks,
+            &stale,
+            keys,
+            1,
+            |k, old| self.build_seed_block(k, old),
+        );
+        self.watch_scratch = scratch;
         (self.watch, self.pairs) = (watch, blocks);
         self.blocks_built += n as u64;
         shape
@@ -225,9 +253,17 @@ impl World {
             .collect();
         let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
         let keys = keys_changed.then_some(&self.wall_keys[..]);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 16, |k, old| {
-            self.build_wall_block(k, old)
-        });
+        let mut scratch = take(&mut self.watch_scratch);
+        let (shape, n) = refresh_blocks(
+            &mut watch,
+            &mut scratch,
+            &mut blocks,
+            &stale,
+            keys,
+            16,
+            |k, old| self.build_wall_block(k, old),
+        );
+        self.watch_scratch = scratch;
         (self.wall_watch, self.wall_pairs) = (watch, blocks);
         self.blocks_built += n as u64;
         shape
@@ -259,15 +295,25 @@ impl World {
         let tb = &self.seed_types[bd.seed_type[ib] as usize];
         let coeff = (ta.material * self.materials.len() + tb.material) as u32;
         let (fa, fb) = (ta.first_sphere as u32, tb.first_sphere as u32);
-        let mut pairs: Vec<SpherePair> = local
+        let (c, r) = (&self.sphere_centers, &self.sphere_radii);
+        let pairs: Vec<SpherePair> = local
             .into_iter()
-            .map(|(i, j)| SpherePair {
-                sa: fa + i,
-                sb: fb + j,
+            .map(|(i, j)| {
+                let (sa, sb) = ((fa + i) as usize, (fb + j) as usize);
+                let dist = (c[sa] - (rot * c[sb] + shift)).norm();
+                SpherePair {
+                    sa: sa as u32,
+                    sb: sb as u32,
+                    gap: gap_down(dist - r[sa] - r[sb]),
+                    history: History::default(),
+                }
             })
             .collect();
-        pairs.sort_unstable();
-        (watch, Some(PairBlock::new((a, b), coeff, pairs, old)))
+        let since = BuiltPose { rot, shift };
+        (
+            watch,
+            Some(PairBlock::new((a, b), coeff, pairs, since, old)),
+        )
     }
 
     /// The block of wall `w` and seed `i` and its record.
@@ -277,15 +323,16 @@ impl World {
         old: Option<&PairBlock<WallPair>>,
     ) -> (Watch, Option<PairBlock<WallPair>>) {
         let (coeff, pairs, budget) = self.wall_pairs_of(w as usize, i as usize);
+        let path0 = self.bodies.path[i as usize];
         let watch = Watch {
             key: (w, i),
             rot: Matrix3::identity(),
             shift: Vec3::zeros(),
             budget,
-            path0: self.bodies.path[i as usize],
+            path0,
             slack: budget,
         };
-        let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, old));
+        let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, path0, old));
         (watch, block)
     }
 
@@ -319,26 +366,21 @@ impl World {
             return (coeff, Vec::new(), clear.map_or(half, |b| b + half));
         }
         let first = t.first_sphere;
-        let mut found = Vec::new();
+        let mut pairs = Vec::new();
         t.tree.for_each_near(
             |c, r| near(&(pos + rot * c), r),
             |k| {
-                let x = pos + rot * self.sphere_centers[first + k as usize];
-                if wall
-                    .hit(pose, &x, self.sphere_radii[first + k as usize], reach)
-                    .is_some()
-                {
-                    found.push(k);
+                let s = first + k as usize;
+                let x = pos + rot * self.sphere_centers[s];
+                if let Some(hit) = wall.hit(pose, &x, self.sphere_radii[s], reach) {
+                    pairs.push(WallPair {
+                        sphere: s as u32,
+                        gap: gap_down(hit.gap),
+                        history: History::default(),
+                    });
                 }
             },
         );
-        found.sort_unstable();
-        let pairs = found
-            .into_iter()
-            .map(|k| WallPair {
-                sphere: (first + k as usize) as u32,
-            })
-            .collect();
         (coeff, pairs, half)
     }
 
@@ -435,6 +477,7 @@ impl World {
 /// and how many blocks were built.
 fn refresh_blocks<T, F>(
     watch: &mut Vec<Watch>,
+    scratch: &mut Vec<Watch>,
     blocks: &mut Vec<PairBlock<T>>,
     stale: &[bool],
     keys: Option<&[(u32, u32)]>,
@@ -442,7 +485,8 @@ fn refresh_blocks<T, F>(
     build: F,
 ) -> (bool, usize)
 where
-    T: Send + Sync,
+    T: Listed + Send + Sync,
+    T::Since: Send + Sync,
     F: Fn((u32, u32), Option<&PairBlock<T>>) -> (Watch, Option<PairBlock<T>>) + Sync,
 {
     use rayon::prelude::*;
@@ -460,55 +504,61 @@ where
         let rebuilt = replace_records(watch, &jobs, built);
         return (apply_in_place(blocks, rebuilt), jobs.len());
     };
-    let (kept, jobs, lost) = plan(watch, stale, keys);
+    let mut next = take(scratch);
+    let (jobs, lost) = plan(watch, stale, keys, &mut next);
     let old: &[PairBlock<T>] = blocks;
     let built: Vec<_> = jobs
         .par_iter()
         .with_min_len(min_len)
-        .map(|&k| build(k, old_block(old, k)))
+        .map(|&(_, k)| build(k, old_block(old, k)))
         .collect();
-    let (watches, fresh): (Vec<_>, Vec<_>) = built.into_iter().unzip();
     // most candidates that come and go are far pairs without a block: the blocks then keep
     // their places, and only the records are merged
-    let rebuilt = jobs.iter().copied().zip(fresh);
-    let gone = lost.into_iter().map(|k| (k, None));
-    let shape = apply_in_place(blocks, rebuilt.chain(gone).collect());
-    *watch = merge_by_key(kept, watches, |w| w.key);
+    let mut rebuilt = Vec::with_capacity(jobs.len() + lost.len());
+    for (&(at, key), (w, blk)) in jobs.iter().zip(built) {
+        next[at] = w;
+        rebuilt.push((key, blk));
+    }
+    rebuilt.extend(lost.into_iter().map(|k| (k, None)));
+    let shape = apply_in_place(blocks, rebuilt);
+    *scratch = std::mem::replace(watch, next);
     (shape, jobs.len())
 }
 
-/// Split the records into those kept and the keys to (re)build, after the candidates changed:
-/// every key of `keys` without a valid record is built; the keys of records not in `keys` are
-/// returned as lost.
+/// After the candidates changed, write the new records into `next` in key order: every key of
+/// `keys` with a valid record keeps it; the others get a placeholder, returned with its place
+/// to be built. The keys of records not in `keys` are returned as lost. One pass, into a reused
+/// buffer: the records are most of the list upkeep's memory traffic.
 fn plan(
     watch: &[Watch],
     stale: &[bool],
     keys: &[(u32, u32)],
-) -> (Vec<Watch>, Vec<(u32, u32)>, Vec<(u32, u32)>) {
-    let (mut kept, mut jobs, mut lost) = (Vec::with_capacity(watch.len()), Vec::new(), Vec::new());
+    next: &mut Vec<Watch>,
+) -> (Vec<(usize, Key)>, Vec<Key>) {
+    next.clear();
+    next.reserve(keys.len());
+    let (mut jobs, mut lost) = (Vec::new(), Vec::new());
     let mut k = 0;
     for &key in keys {
         while k < watch.len() && watch[k].key < key {
             lost.push(watch[k].key);
             k += 1;
         }
-        if k < watch.len() && watch[k].key == key {
-            if stale[k] {
-                jobs.push(key);
-            } else {
-                kept.push(watch[k]);
-            }
-            k += 1;
+        let found = k < watch.len() && watch[k].key == key;
+        if found && !stale[k] {
+            next.push(watch[k]);
         } else {
-            jobs.push(key);
+            jobs.push((next.len(), key));
+            next.push(Watch::placeholder(key));
         }
+        k += found as usize;
     }
     lost.extend(watch[k..].iter().map(|w| w.key));
-    (kept, jobs, lost)
+    (jobs, lost)
 }
 
 /// Put the rebuilt records at their places `jobs` (same keys); hand back the blocks by key.
-fn replace_records<T>(
+fn replace_records<T: Listed>(
     watch: &mut [Watch],
     jobs: &[usize],
     built: Vec<(Watch, Option<PairBlock<T>>)>,
@@ -524,7 +574,7 @@ fn replace_records<T>(
 
 /// Apply rebuilt blocks of unchanged keys: in place where a block stays non-empty; blocks that
 /// became empty are removed and new ones inserted. Returns whether the list changed shape.
-fn apply_in_place<T>(
+fn apply_in_place<T: Listed>(
     blocks: &mut Vec<PairBlock<T>>,
     mut rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
 ) -> bool {
@@ -550,7 +600,7 @@ fn apply_in_place<T>(
 }
 
 /// The block of `key` in the sorted `blocks`, if any.
-fn old_block<T>(blocks: &[PairBlock<T>], key: (u32, u32)) -> Option<&PairBlock<T>> {
+fn old_block<T: Listed>(blocks: &[PairBlock<T>], key: (u32, u32)) -> Option<&PairBlock<T>> {
     blocks
         .binary_search_by_key(&key, |b| b.key)
         .ok()

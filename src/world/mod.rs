@@ -246,6 +246,8 @@ pub struct World {
     watch: Vec<lists::Watch>,
     /// Validity records of the wall blocks (sorted by key).
     wall_watch: Vec<lists::Watch>,
+    /// The last record list, reused for the next (no allocation when the candidates change).
+    watch_scratch: Vec<lists::Watch>,
     /// Candidate seed pairs after the last broad-phase update (sorted).
     seed_keys: Vec<(u32, u32)>,
     /// Candidate (wall, seed) pairs after the last broad-phase update (sorted).
@@ -257,6 +259,8 @@ pub struct World {
     fresh: Vec<bool>,
     /// A seed was removed: the broad phase must be updated.
     sync_needed: bool,
+    /// The contact loops' packed copy of the body state (kept to reuse its allocation).
+    pub(crate) snaps: Vec<crate::sim::BodySnap>,
 }
 
 fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
@@ -314,6 +318,8 @@ impl World {
             coeffs: vec![],
             seed_types: vec![],
             sphere_centers: vec![],
+            snaps: Vec::new(),
+            watch_scratch: Vec::new(),
             sphere_radii: vec![],
             bodies: Bodies::default(),
             walls: vec![],
