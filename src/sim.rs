@@ -172,8 +172,8 @@ const BLOCKS_PER_TASK: usize = 16;
 const PREFETCH_AHEAD: usize = 2;
 
 /// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
-/// `PREFETCH_AHEAD` further on first: each block's pairs and history are separate heap
-/// allocations, and waiting for them was the loop's largest stall.
+/// `PREFETCH_AHEAD` further on first: each block's pairs (with their history) are a separate
+/// heap allocation, and waiting for them was the loop's largest stall.
 fn each_prefetched<T: Listed>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
     for k in 0..chunk.len() {
         if let Some(next) = chunk.get(k + PREFETCH_AHEAD) {
@@ -195,8 +195,9 @@ fn prefetch<T>(p: *const T) {
     let _ = p;
 }
 
-/// What the contact loops read of one body, packed in three cache lines: the blocks visit
-/// their second bodies in no order, and the structure-of-arrays state cost a miss per field.
+/// What the contact loops read of one body, packed in three cache lines and copied once a step
+/// (the blocks visit their second bodies in no order). Measured alone on the LIGGGHTS scene it
+/// changed nothing; it is kept because a block then reads two records, not nine arrays.
 #[derive(Clone, Copy, Debug)]
 #[repr(align(64))]
 pub struct BodySnap {

@@ -333,7 +333,7 @@ def main():
         res = dict(clump=clump, dt=dt, schedule=sched, liggghts=lig, ours=ours)
         results["sizes"][n] = res
         rows = [(name, summary(rs)) for name, rs in (("LIGGGHTS 3.8 (1 rank)", lig),
-                                                      (f"clumpdem ({a.attractive}, 1 thread)", ours)) if rs]
+                                                      (f"clumpdem ({a.attractive})", ours)) if rs]
         print(f"\n{'code':28} {'reps':>4} {'wall s':>8} {'cpu s':>7} {'steps':>7} {'Msph-st/s':>9} {'per cpu-s':>9} "
               f"{'bed mm':>13} {'top p95 mm':>13} {'angle deg':>13} {'pile h mm':>13}")
         for name, s in rows:

@@ -210,7 +210,11 @@ impl<T: Listed> PairBlock<T> {
     #[inline]
     pub fn near(&self, moved: f64) -> usize {
         let reach = moved + NEAR_SLACK;
-        self.pairs.partition_point(|p| (p.gap() as f64) < reach)
+        // a linear scan: the prefix is short, and a bisection would read pairs far beyond it
+        self.pairs
+            .iter()
+            .position(|p| p.gap() as f64 >= reach)
+            .unwrap_or(self.pairs.len())
     }
 
     /// The pairs to test this step, the bodies having moved `moved` relative to each other since

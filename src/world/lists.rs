@@ -30,35 +30,103 @@ use crate::Vec3;
 /// A candidate pair: (seed a, seed b) with a < b, or (wall, seed).
 type Key = (u32, u32);
 
-/// The validity record of one candidate pair's block.
+/// The validity record of one candidate pair's block, as built.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Watch {
     /// (seed a, seed b) with a < b, or (wall, seed).
-    pub key: (u32, u32),
+    pub key: Key,
     /// b's frame -> a's frame at the build (seed pairs).
     rot: Matrix3<f64>,
     /// b's centre in a's frame at the build (seed pairs).
     shift: Vec3,
     /// How far the pair may move (relative, m) before the block must be rebuilt.
     budget: f64,
-    /// Accumulated path of a plus that of b (seed pairs), or of the seed (wall pairs), when
-    /// `slack` was last set.
-    path0: f64,
-    /// Path growth that cannot use up the budget: the budget at the build, the budget minus the
-    /// exact relative displacement after an exact check (so the cheap test serves again).
-    slack: f64,
+    /// The cheap test's limit: the block is valid while the path of a plus that of b (seed
+    /// pairs), or of the seed (wall pairs), stays below it. At the build, the path then plus the
+    /// budget; after an exact check, the path then plus the budget left.
+    limit: f64,
+}
+
+/// What every step's cheap test reads of a record (16 bytes: the records are streamed every
+/// step, and the exact test's pose is needed only when the cheap one fails).
+#[derive(Clone, Copy, Debug)]
+struct Hot {
+    key: Key,
+    limit: f64,
+}
+
+/// What only the exact test reads of a record.
+#[derive(Clone, Copy, Debug)]
+struct Pose {
+    rot: Matrix3<f64>,
+    shift: Vec3,
+    budget: f64,
+}
+
+/// The validity records of one kind of block, sorted by key, stored in two parallel lists by
+/// use (`Hot`, `Pose`).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Records {
+    hot: Vec<Hot>,
+    cold: Vec<Pose>,
+}
+
+impl Records {
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.hot.len()
+    }
+
+    /// Key of record `k`.
+    fn key(&self, k: usize) -> Key {
+        self.hot[k].key
+    }
+
+    fn clear(&mut self) {
+        self.hot.clear();
+        self.cold.clear();
+    }
+
+    fn push(&mut self, w: Watch) {
+        self.hot.push(Hot {
+            key: w.key,
+            limit: w.limit,
+        });
+        self.cold.push(Pose {
+            rot: w.rot,
+            shift: w.shift,
+            budget: w.budget,
+        });
+    }
+
+    /// Copy record `k` of `other` to the end.
+    fn push_from(&mut self, other: &Records, k: usize) {
+        self.hot.push(other.hot[k]);
+        self.cold.push(other.cold[k]);
+    }
+
+    fn set(&mut self, k: usize, w: Watch) {
+        self.hot[k] = Hot {
+            key: w.key,
+            limit: w.limit,
+        };
+        self.cold[k] = Pose {
+            rot: w.rot,
+            shift: w.shift,
+            budget: w.budget,
+        };
+    }
 }
 
 impl Watch {
     /// A record to be overwritten by a build.
-    fn placeholder(key: (u32, u32)) -> Self {
+    fn placeholder(key: Key) -> Self {
         Watch {
             key,
             rot: Matrix3::identity(),
             shift: Vec3::zeros(),
             budget: 0.0,
-            path0: 0.0,
-            slack: 0.0,
+            limit: 0.0,
         }
     }
 }
@@ -194,11 +262,11 @@ impl World {
 
     /// Whether the block of seed pair `w` may now miss a sphere pair within the skin; when the
     /// exact test passes, the cheap test's baseline moves to now.
-    fn seed_block_stale(&self, w: &mut Watch) -> bool {
-        let (a, b) = (w.key.0 as usize, w.key.1 as usize);
+    fn seed_block_stale(&self, h: &mut Hot, w: &Pose) -> bool {
+        let (a, b) = (h.key.0 as usize, h.key.1 as usize);
         let bd = &self.bodies;
         let path = bd.path[a] + bd.path[b];
-        if path - w.path0 <= w.slack {
+        if path <= h.limit {
             return false;
         }
         let (rot, shift) = bd.relative_pose(a, b);
@@ -209,8 +277,7 @@ impl World {
         if moved > w.budget {
             return true;
         }
-        w.path0 = path;
-        w.slack = w.budget - moved;
+        h.limit = path + (w.budget - moved);
         false
     }
 
@@ -220,9 +287,11 @@ impl World {
         use rayon::prelude::*;
         let mut watch = take(&mut self.watch);
         let stale: Vec<bool> = watch
+            .hot
             .par_iter_mut()
+            .zip(watch.cold.par_iter())
             .with_min_len(64)
-            .map(|w| full || self.seed_block_stale(w))
+            .map(|(h, w)| full || self.seed_block_stale(h, w))
             .collect();
         let mut blocks = take(&mut self.pairs);
         let keys = keys_changed.then_some(&self.seed_keys[..]);
@@ -248,8 +317,9 @@ impl World {
         let path = &self.bodies.path;
         let stale: Vec<bool> = self
             .wall_watch
+            .hot
             .iter()
-            .map(|w| wall_moved[w.key.0 as usize] || path[w.key.1 as usize] - w.path0 > w.budget)
+            .map(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
             .collect();
         let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
         let keys = keys_changed.then_some(&self.wall_keys[..]);
@@ -285,8 +355,7 @@ impl World {
             rot,
             shift,
             budget: gap,
-            path0: bd.path[ia] + bd.path[ib],
-            slack: gap,
+            limit: bd.path[ia] + bd.path[ib] + gap,
         };
         if local.is_empty() {
             return (watch, None);
@@ -329,8 +398,7 @@ impl World {
             rot: Matrix3::identity(),
             shift: Vec3::zeros(),
             budget,
-            path0,
-            slack: budget,
+            limit: path0 + budget,
         };
         let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, path0, old));
         (watch, block)
@@ -476,8 +544,8 @@ impl World {
 /// dropped. `build(key, old block)` searches one pair. Returns whether the list changed shape
 /// and how many blocks were built.
 fn refresh_blocks<T, F>(
-    watch: &mut Vec<Watch>,
-    scratch: &mut Vec<Watch>,
+    watch: &mut Records,
+    scratch: &mut Records,
     blocks: &mut Vec<PairBlock<T>>,
     stale: &[bool],
     keys: Option<&[(u32, u32)]>,
@@ -499,7 +567,7 @@ where
         let built: Vec<_> = jobs
             .par_iter()
             .with_min_len(min_len)
-            .map(|&k| build(watch[k].key, old_block(old, watch[k].key)))
+            .map(|&k| build(watch.key(k), old_block(old, watch.key(k))))
             .collect();
         let rebuilt = replace_records(watch, &jobs, built);
         return (apply_in_place(blocks, rebuilt), jobs.len());
@@ -516,7 +584,7 @@ where
     // their places, and only the records are merged
     let mut rebuilt = Vec::with_capacity(jobs.len() + lost.len());
     for (&(at, key), (w, blk)) in jobs.iter().zip(built) {
-        next[at] = w;
+        next.set(at, w);
         rebuilt.push((key, blk));
     }
     rebuilt.extend(lost.into_iter().map(|k| (k, None)));
@@ -530,43 +598,42 @@ where
 /// to be built. The keys of records not in `keys` are returned as lost. One pass, into a reused
 /// buffer: the records are most of the list upkeep's memory traffic.
 fn plan(
-    watch: &[Watch],
+    watch: &Records,
     stale: &[bool],
     keys: &[(u32, u32)],
-    next: &mut Vec<Watch>,
+    next: &mut Records,
 ) -> (Vec<(usize, Key)>, Vec<Key>) {
     next.clear();
-    next.reserve(keys.len());
     let (mut jobs, mut lost) = (Vec::new(), Vec::new());
     let mut k = 0;
     for &key in keys {
-        while k < watch.len() && watch[k].key < key {
-            lost.push(watch[k].key);
+        while k < watch.len() && watch.key(k) < key {
+            lost.push(watch.key(k));
             k += 1;
         }
-        let found = k < watch.len() && watch[k].key == key;
+        let found = k < watch.len() && watch.key(k) == key;
         if found && !stale[k] {
-            next.push(watch[k]);
+            next.push_from(watch, k);
         } else {
             jobs.push((next.len(), key));
             next.push(Watch::placeholder(key));
         }
         k += found as usize;
     }
-    lost.extend(watch[k..].iter().map(|w| w.key));
+    lost.extend(watch.hot[k..].iter().map(|h| h.key));
     (jobs, lost)
 }
 
 /// Put the rebuilt records at their places `jobs` (same keys); hand back the blocks by key.
 fn replace_records<T: Listed>(
-    watch: &mut [Watch],
+    watch: &mut Records,
     jobs: &[usize],
     built: Vec<(Watch, Option<PairBlock<T>>)>,
 ) -> Vec<((u32, u32), Option<PairBlock<T>>)> {
     jobs.iter()
         .zip(built)
         .map(|(&k, (w, b))| {
-            watch[k] = w;
+            watch.set(k, w);
             (w.key, b)
         })
         .collect()

@@ -243,11 +243,11 @@ pub struct World {
     /// Blocks (body pairs or wall-body pairs) searched so far.
     pub blocks_built: u64,
     /// Validity records of the seed-pair blocks, one per candidate pair (sorted by key).
-    watch: Vec<lists::Watch>,
+    watch: lists::Records,
     /// Validity records of the wall blocks (sorted by key).
-    wall_watch: Vec<lists::Watch>,
+    wall_watch: lists::Records,
     /// The last record list, reused for the next (no allocation when the candidates change).
-    watch_scratch: Vec<lists::Watch>,
+    watch_scratch: lists::Records,
     /// Candidate seed pairs after the last broad-phase update (sorted).
     seed_keys: Vec<(u32, u32)>,
     /// Candidate (wall, seed) pairs after the last broad-phase update (sorted).
@@ -319,7 +319,7 @@ impl World {
             seed_types: vec![],
             sphere_centers: vec![],
             snaps: Vec::new(),
-            watch_scratch: Vec::new(),
+            watch_scratch: Default::default(),
             sphere_radii: vec![],
             bodies: Bodies::default(),
             walls: vec![],
@@ -347,8 +347,8 @@ impl World {
             steps: 0,
             rebuilds: 0,
             blocks_built: 0,
-            watch: vec![],
-            wall_watch: vec![],
+            watch: Default::default(),
+            wall_watch: Default::default(),
             seed_keys: vec![],
             wall_keys: vec![],
             rebuild_every_step: false,
