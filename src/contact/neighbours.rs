@@ -54,39 +54,31 @@ pub trait Listed: Copy {
     fn history_mut(&mut self) -> &mut History;
 }
 
-impl Listed for SpherePair {
-    type Id = (u32, u32);
-    type Since = BuiltPose;
-    fn id(&self) -> (u32, u32) {
-        (self.sa, self.sb)
-    }
-    fn gap(&self) -> f32 {
-        self.gap
-    }
-    fn history(&self) -> History {
-        self.history
-    }
-    fn history_mut(&mut self) -> &mut History {
-        &mut self.history
-    }
+/// `Listed` for a pair type with `gap` and `history` fields, identified by `id`.
+macro_rules! listed {
+    ($pair:ty, $id:ty, $since:ty, |$p:ident| $identity:expr) => {
+        impl Listed for $pair {
+            type Id = $id;
+            type Since = $since;
+            fn id(&self) -> $id {
+                let $p = self;
+                $identity
+            }
+            fn gap(&self) -> f32 {
+                self.gap
+            }
+            fn history(&self) -> History {
+                self.history
+            }
+            fn history_mut(&mut self) -> &mut History {
+                &mut self.history
+            }
+        }
+    };
 }
 
-impl Listed for WallPair {
-    type Id = u32;
-    type Since = f64;
-    fn id(&self) -> u32 {
-        self.sphere
-    }
-    fn gap(&self) -> f32 {
-        self.gap
-    }
-    fn history(&self) -> History {
-        self.history
-    }
-    fn history_mut(&mut self) -> &mut History {
-        &mut self.history
-    }
-}
+listed!(SpherePair, (u32, u32), BuiltPose, |p| (p.sa, p.sb));
+listed!(WallPair, u32, f64, |p| p.sphere);
 
 /// A body pair's relative pose at its block's build: b's frame -> a's frame, and b's centre in
 /// a's frame.

@@ -64,11 +64,13 @@ struct Pose {
 }
 
 /// The validity records of one kind of block, sorted by key, stored in two parallel lists by
-/// use (`Hot`, `Pose`).
+/// use (`Hot`, `Pose`), with the last lists' buffers kept for the next (no allocation when the
+/// candidates change).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Records {
     hot: Vec<Hot>,
     cold: Vec<Pose>,
+    spare: (Vec<Hot>, Vec<Pose>),
 }
 
 impl Records {
@@ -82,9 +84,20 @@ impl Records {
         self.hot[k].key
     }
 
-    fn clear(&mut self) {
-        self.hot.clear();
-        self.cold.clear();
+    /// Replace the records by those `fill` writes into the spare buffers.
+    fn rewrite<R>(&mut self, fill: impl FnOnce(&Records, &mut Records) -> R) -> R {
+        let (mut hot, mut cold) = take(&mut self.spare);
+        hot.clear();
+        cold.clear();
+        let mut next = Records {
+            hot,
+            cold,
+            spare: (Vec::new(), Vec::new()),
+        };
+        let r = fill(self, &mut next);
+        let old = std::mem::replace(self, next);
+        self.spare = (old.hot, old.cold);
+        r
     }
 
     fn push(&mut self, w: Watch) {
@@ -295,17 +308,9 @@ impl World {
             .collect();
         let mut blocks = take(&mut self.pairs);
         let keys = keys_changed.then_some(&self.seed_keys[..]);
-        let mut scratch = take(&mut self.watch_scratch);
-        let (shape, n) = refresh_blocks(
-            &mut watch,
-            &mut scratch,
-            &mut blocks,
-            &stale,
-            keys,
-            1,
-            |k, old| self.build_seed_block(k, old),
-        );
-        self.watch_scratch = scratch;
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 1, |k, old| {
+            self.build_seed_block(k, old)
+        });
         (self.watch, self.pairs) = (watch, blocks);
         self.blocks_built += n as u64;
         shape
@@ -323,17 +328,9 @@ impl World {
             .collect();
         let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
         let keys = keys_changed.then_some(&self.wall_keys[..]);
-        let mut scratch = take(&mut self.watch_scratch);
-        let (shape, n) = refresh_blocks(
-            &mut watch,
-            &mut scratch,
-            &mut blocks,
-            &stale,
-            keys,
-            16,
-            |k, old| self.build_wall_block(k, old),
-        );
-        self.watch_scratch = scratch;
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 16, |k, old| {
+            self.build_wall_block(k, old)
+        });
         (self.wall_watch, self.wall_pairs) = (watch, blocks);
         self.blocks_built += n as u64;
         shape
@@ -545,7 +542,6 @@ impl World {
 /// and how many blocks were built.
 fn refresh_blocks<T, F>(
     watch: &mut Records,
-    scratch: &mut Records,
     blocks: &mut Vec<PairBlock<T>>,
     stale: &[bool],
     keys: Option<&[(u32, u32)]>,
@@ -572,8 +568,7 @@ where
         let rebuilt = replace_records(watch, &jobs, built);
         return (apply_in_place(blocks, rebuilt), jobs.len());
     };
-    let mut next = take(scratch);
-    let (jobs, lost) = plan(watch, stale, keys, &mut next);
+    let (jobs, lost) = watch.rewrite(|old, next| plan(old, stale, keys, next));
     let old: &[PairBlock<T>] = blocks;
     let built: Vec<_> = jobs
         .par_iter()
@@ -584,26 +579,23 @@ where
     // their places, and only the records are merged
     let mut rebuilt = Vec::with_capacity(jobs.len() + lost.len());
     for (&(at, key), (w, blk)) in jobs.iter().zip(built) {
-        next.set(at, w);
+        watch.set(at, w);
         rebuilt.push((key, blk));
     }
     rebuilt.extend(lost.into_iter().map(|k| (k, None)));
-    let shape = apply_in_place(blocks, rebuilt);
-    *scratch = std::mem::replace(watch, next);
-    (shape, jobs.len())
+    (apply_in_place(blocks, rebuilt), jobs.len())
 }
 
 /// After the candidates changed, write the new records into `next` in key order: every key of
 /// `keys` with a valid record keeps it; the others get a placeholder, returned with its place
-/// to be built. The keys of records not in `keys` are returned as lost. One pass, into a reused
-/// buffer: the records are most of the list upkeep's memory traffic.
+/// to be built. The keys of records not in `keys` are returned as lost. One pass, into reused
+/// buffers (`Records::rewrite`): the records are most of the list upkeep's memory traffic.
 fn plan(
     watch: &Records,
     stale: &[bool],
     keys: &[(u32, u32)],
     next: &mut Records,
 ) -> (Vec<(usize, Key)>, Vec<Key>) {
-    next.clear();
     let (mut jobs, mut lost) = (Vec::new(), Vec::new());
     let mut k = 0;
     for &key in keys {

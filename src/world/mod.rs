@@ -246,8 +246,6 @@ pub struct World {
     watch: lists::Records,
     /// Validity records of the wall blocks (sorted by key).
     wall_watch: lists::Records,
-    /// The last record list, reused for the next (no allocation when the candidates change).
-    watch_scratch: lists::Records,
     /// Candidate seed pairs after the last broad-phase update (sorted).
     seed_keys: Vec<(u32, u32)>,
     /// Candidate (wall, seed) pairs after the last broad-phase update (sorted).
@@ -319,7 +317,6 @@ impl World {
             seed_types: vec![],
             sphere_centers: vec![],
             snaps: Vec::new(),
-            watch_scratch: Default::default(),
             sphere_radii: vec![],
             bodies: Bodies::default(),
             walls: vec![],
