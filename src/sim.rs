@@ -4,7 +4,7 @@
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::contact::neighbours::{
-    gap_down, BlockTotal, BuiltPose, History, Listed, PairBlock, SpherePair, WallPair,
+    sphere_gap, BlockTotal, BuiltPose, History, Listed, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{Error, Result};
 use crate::integrate;
@@ -240,15 +240,6 @@ fn snapshot(b: &Bodies, types: &[SeedType], out: &mut Vec<BodySnap>) {
     }));
 }
 
-impl BodySnap {
-    /// Pose of body `o` in this body's frame: x_self = rot x_o + shift.
-    #[inline]
-    fn relative_pose(&self, o: &BodySnap) -> (Matrix3<f64>, Vec3) {
-        let t = self.rot.transpose();
-        (t * o.rot, t * (o.pos - self.pos))
-    }
-}
-
 /// Read-only state the contact loops need.
 struct Ctx<'a> {
     snaps: &'a [BodySnap],
@@ -288,13 +279,14 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         return blk.total; // at rest together: the last force holds (`SleepOptions`)
     }
     let mut t = BlockTotal::default();
-    let (rel, shift) = a.relative_pose(b);
+    let now = BuiltPose::of(&a.rot, &a.pos, &b.rot, &b.pos);
+    let (rel, shift) = (now.rot, now.shift);
     let coeffs = &c.coeffs[blk.coeff as usize];
     let m_eff = reduced(a.mass, b.mass);
     // only the pairs whose build gap the relative motion since the build may have closed
-    let mut moved = blk.since.moved(&rel, &shift, b.rho);
+    let mut moved = blk.since.moved(&now, b.rho);
     if moved > c.rebase_at {
-        rebase(blk, c, &rel, &shift);
+        rebase(blk, c, now);
         moved = 0.0;
     }
     for p in blk.to_test(moved) {
@@ -340,18 +332,13 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     t
 }
 
-/// Re-measure a seed block's gaps at the bodies' current relative pose (`rel`, `shift`) and
-/// re-sort it, history moving with the pairs, so that its near prefix is short again.
-fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, rel: &Matrix3<f64>, shift: &Vec3) {
+/// Re-measure a seed block's gaps at the bodies' current relative pose `now` and re-sort it,
+/// history moving with the pairs, so that its near prefix is short again.
+fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose) {
     for p in blk.pairs.iter_mut() {
-        let (sa, sb) = (p.sa as usize, p.sb as usize);
-        let dist = (c.centers[sa] - (rel * c.centers[sb] + shift)).norm();
-        p.gap = gap_down(dist - c.radii[sa] - c.radii[sb]);
+        p.gap = sphere_gap(c.centers, c.radii, p.sa as usize, p.sb as usize, &now);
     }
-    blk.resort(BuiltPose {
-        rot: *rel,
-        shift: *shift,
-    });
+    blk.resort(now);
 }
 
 /// The sphere-wall pairs of one (wall, body) that may touch, summed; `torque_b` is the torque on
@@ -367,7 +354,7 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
     let coeffs = &c.coeffs[blk.coeff as usize];
     // a wall that never moves: only the spheres the seed's path since the build may have
     // brought to it; a moving one: all
-    let moved = match wall.motion.is_fixed() {
+    let moved = match now.fixed {
         true => b.path - blk.since,
         false => f64::INFINITY,
     };

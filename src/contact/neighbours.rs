@@ -101,13 +101,32 @@ impl Default for BuiltPose {
 
 impl BuiltPose {
     /// A bound of how far any point within `rho` of b's centre has moved in a's frame since the
-    /// build, b now at (`rot`, `shift`): a turn by t moves it 2 rho sin(t/2) = rho |R - R0|_F /
-    /// sqrt 2.
+    /// build, b now at `now`: a turn by t moves it 2 rho sin(t/2) = rho |R - R0|_F / sqrt 2.
     #[inline]
-    pub fn moved(&self, rot: &Matrix3<f64>, shift: &Vec3, rho: f64) -> f64 {
-        let turn = (rot - self.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
-        (shift - self.shift).norm() + rho * turn
+    pub fn moved(&self, now: &BuiltPose, rho: f64) -> f64 {
+        let turn = (now.rot - self.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
+        (now.shift - self.shift).norm() + rho * turn
     }
+}
+
+impl BuiltPose {
+    /// Pose of body b (`rot_b`, `pos_b`) in body a's frame (`rot_a`, `pos_a`):
+    /// x_a = rot x_b + shift.
+    #[inline]
+    pub fn of(rot_a: &Matrix3<f64>, pos_a: &Vec3, rot_b: &Matrix3<f64>, pos_b: &Vec3) -> Self {
+        let t = rot_a.transpose();
+        BuiltPose {
+            rot: t * rot_b,
+            shift: t * (pos_b - pos_a),
+        }
+    }
+}
+
+/// The surface gap of spheres `sa` (of a) and `sb` (of b) of the flat tables, b at `at` in a's
+/// frame, as stored in a listed pair.
+pub fn sphere_gap(centers: &[Vec3], radii: &[f64], sa: usize, sb: usize, at: &BuiltPose) -> f32 {
+    let dist = (centers[sa] - (at.rot * centers[sb] + at.shift)).norm();
+    gap_down(dist - radii[sa] - radii[sb])
 }
 
 /// A gap as stored in a listed pair: an f32 no larger than `gap`.
@@ -344,14 +363,12 @@ pub fn sphere_pairs_within(
     skin: f64,
     out: &mut Vec<(u32, u32)>,
 ) -> f64 {
-    let d = b.pos - a.pos;
-    let apart = d.norm() - a.bounding_radius - b.bounding_radius;
+    let apart = (b.pos - a.pos).norm() - a.bounding_radius - b.bounding_radius;
     if apart > skin {
         return apart;
     }
-    let rot = a.rot.transpose() * b.rot; // b's frame -> a's frame
-    let shift = a.rot.transpose() * d;
-    a.tree.pairs_within(b.tree, &rot, &shift, skin, out)
+    let at = BuiltPose::of(&a.rot, &a.pos, &b.rot, &b.pos);
+    a.tree.pairs_within(b.tree, &at.rot, &at.shift, skin, out)
 }
 
 #[cfg(test)]
@@ -402,8 +419,9 @@ mod tests {
         let rot = *nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), 0.1).matrix();
         let shift = Vec3::new(1e-3, 0.0, 0.0);
         let bound = 1e-3 + 2.0 * 1e-2 * (0.05f64).sin();
-        assert!((at.moved(&rot, &shift, 1e-2) - bound).abs() < 1e-12);
+        let now = BuiltPose { rot, shift };
+        assert!((at.moved(&now, 1e-2) - bound).abs() < 1e-12);
         let p = Vec3::new(0.0, 1e-2, 0.0);
-        assert!((rot * p + shift - p).norm() <= at.moved(&rot, &shift, 1e-2) + 1e-15);
+        assert!((rot * p + shift - p).norm() <= at.moved(&now, 1e-2) + 1e-15);
     }
 }

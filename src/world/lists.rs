@@ -16,13 +16,13 @@
 
 use std::mem::take;
 
-use nalgebra::{Matrix3, Translation3};
+use nalgebra::Translation3;
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Owner, World};
 use crate::contact::neighbours::{
-    gap_down, merge_by_key, sphere_pairs_within, BuiltPose, History, Incidence, Listed, PairBlock,
-    SpherePair, WallPair,
+    gap_down, merge_by_key, sphere_gap, sphere_pairs_within, BuiltPose, History, Incidence, Listed,
+    PairBlock, SpherePair, WallPair,
 };
 use crate::world::walls::WallShape;
 use crate::Vec3;
@@ -35,10 +35,8 @@ type Key = (u32, u32);
 pub(crate) struct Watch {
     /// (seed a, seed b) with a < b, or (wall, seed).
     pub key: Key,
-    /// b's frame -> a's frame at the build (seed pairs).
-    rot: Matrix3<f64>,
-    /// b's centre in a's frame at the build (seed pairs).
-    shift: Vec3,
+    /// b's pose in a's frame at the build (seed pairs).
+    at: BuiltPose,
     /// How far the pair may move (relative, m) before the block must be rebuilt.
     budget: f64,
     /// The cheap test's limit: the block is valid while the path of a plus that of b (seed
@@ -58,8 +56,7 @@ struct Hot {
 /// What only the exact test reads of a record.
 #[derive(Clone, Copy, Debug)]
 struct Pose {
-    rot: Matrix3<f64>,
-    shift: Vec3,
+    at: BuiltPose,
     budget: f64,
 }
 
@@ -106,8 +103,7 @@ impl Records {
             limit: w.limit,
         });
         self.cold.push(Pose {
-            rot: w.rot,
-            shift: w.shift,
+            at: w.at,
             budget: w.budget,
         });
     }
@@ -124,8 +120,7 @@ impl Records {
             limit: w.limit,
         };
         self.cold[k] = Pose {
-            rot: w.rot,
-            shift: w.shift,
+            at: w.at,
             budget: w.budget,
         };
     }
@@ -136,8 +131,7 @@ impl Watch {
     fn placeholder(key: Key) -> Self {
         Watch {
             key,
-            rot: Matrix3::identity(),
-            shift: Vec3::zeros(),
+            at: BuiltPose::default(),
             budget: 0.0,
             limit: 0.0,
         }
@@ -282,11 +276,8 @@ impl World {
         if path <= h.limit {
             return false;
         }
-        let (rot, shift) = bd.relative_pose(a, b);
         let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
-        // a point at distance rho turned by angle t moves 2 rho sin(t/2) = rho |R - R0|_F / sqrt 2
-        let turn = (rot - w.rot).norm() * std::f64::consts::FRAC_1_SQRT_2;
-        let moved = (shift - w.shift).norm() + rho * turn;
+        let moved = w.at.moved(&bd.relative_pose(a, b), rho);
         if moved > w.budget {
             return true;
         }
@@ -346,11 +337,10 @@ impl World {
         let (ia, ib) = (a as usize, b as usize);
         let mut local = Vec::new();
         let gap = sphere_pairs_within(&self.view(ia), &self.view(ib), self.skin, &mut local);
-        let (rot, shift) = bd.relative_pose(ia, ib);
+        let at = bd.relative_pose(ia, ib);
         let watch = Watch {
             key: (a, b),
-            rot,
-            shift,
+            at,
             budget: gap,
             limit: bd.path[ia] + bd.path[ib] + gap,
         };
@@ -365,21 +355,16 @@ impl World {
         let pairs: Vec<SpherePair> = local
             .into_iter()
             .map(|(i, j)| {
-                let (sa, sb) = ((fa + i) as usize, (fb + j) as usize);
-                let dist = (c[sa] - (rot * c[sb] + shift)).norm();
+                let (sa, sb) = (fa + i, fb + j);
                 SpherePair {
-                    sa: sa as u32,
-                    sb: sb as u32,
-                    gap: gap_down(dist - r[sa] - r[sb]),
+                    sa,
+                    sb,
+                    gap: sphere_gap(c, r, sa as usize, sb as usize, &at),
                     history: History::default(),
                 }
             })
             .collect();
-        let since = BuiltPose { rot, shift };
-        (
-            watch,
-            Some(PairBlock::new((a, b), coeff, pairs, since, old)),
-        )
+        (watch, Some(PairBlock::new((a, b), coeff, pairs, at, old)))
     }
 
     /// The block of wall `w` and seed `i` and its record.
@@ -392,8 +377,7 @@ impl World {
         let path0 = self.bodies.path[i as usize];
         let watch = Watch {
             key: (w, i),
-            rot: Matrix3::identity(),
-            shift: Vec3::zeros(),
+            at: BuiltPose::default(),
             budget,
             limit: path0 + budget,
         };

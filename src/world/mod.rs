@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
-use crate::contact::neighbours::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
+use crate::contact::neighbours::{BodyView, BuiltPose, Incidence, PairBlock, SpherePair, WallPair};
 use crate::contact::tree::SphereTree;
 use crate::error::{check_positive, check_range, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
@@ -163,9 +163,8 @@ pub struct Bodies {
 impl Bodies {
     /// Pose of body b in body a's frame: x_a = rot x_b + shift.
     #[inline]
-    pub fn relative_pose(&self, a: usize, b: usize) -> (Matrix3<f64>, Vec3) {
-        let ra_t = self.rot[a].transpose();
-        (ra_t * self.rot[b], ra_t * (self.pos[b] - self.pos[a]))
+    pub fn relative_pose(&self, a: usize, b: usize) -> BuiltPose {
+        BuiltPose::of(&self.rot[a], &self.pos[a], &self.rot[b], &self.pos[b])
     }
 }
 
