@@ -59,55 +59,67 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
     Ok(stats)
 }
 
-/// Half kick with the previous forces, then drift.
+/// Half kick with the previous forces, then drift (bodies in parallel: each is independent).
 fn first_half(world: &mut World) {
+    use rayon::prelude::*;
     half_kick(world);
     let dt = world.dt;
     let b = &mut world.bodies;
-    for i in 0..b.pos.len() {
-        if !b.alive[i] || b.asleep[i] {
-            continue;
-        }
-        integrate::drift(
-            &mut b.pos[i],
-            &mut b.q[i],
-            &b.vel[i],
-            &b.ang_mom[i],
-            &b.inertia[i],
-            dt,
-        );
-        b.rot[i] = b.q[i].to_rotation_matrix().into_inner();
-        b.omega[i] = integrate::angular_velocity(&b.rot[i], &b.inertia[i], &b.ang_mom[i]);
-    }
+    let (vel, ang_mom, inertia) = (&b.vel, &b.ang_mom, &b.inertia);
+    let (alive, asleep) = (&b.alive, &b.asleep);
+    (&mut b.pos, &mut b.q, &mut b.rot, &mut b.omega)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(BODIES_PER_TASK)
+        .for_each(|(i, (pos, q, rot, omega))| {
+            if !alive[i] || asleep[i] {
+                return;
+            }
+            integrate::drift(pos, q, &vel[i], &ang_mom[i], &inertia[i], dt);
+            *rot = q.to_rotation_matrix().into_inner();
+            *omega = integrate::angular_velocity(rot, &inertia[i], &ang_mom[i]);
+        });
 }
+
+/// Bodies one parallel task of the integrator updates.
+const BODIES_PER_TASK: usize = 64;
 
 /// Second half kick with the new forces.
 fn second_half(world: &mut World) {
     half_kick(world);
 }
 
-/// Half a step of velocity and angular-momentum update from the accumulated forces.
+/// Half a step of velocity and angular-momentum update from the accumulated forces (bodies in
+/// parallel).
 fn half_kick(world: &mut World) {
+    use rayon::prelude::*;
     let h = 0.5 * world.dt;
     let g = world.gravity;
     let b = &mut world.bodies;
-    for i in 0..b.pos.len() {
-        if !b.alive[i] || b.asleep[i] {
-            continue;
-        }
-        integrate::kick_with_rolling(
-            &mut b.vel[i],
-            &mut b.ang_mom[i],
-            &b.force[i],
-            &b.torque[i],
-            &b.rolling[i],
-            b.rolling_budget[i],
-            1.0 / b.mass[i],
-            &g,
-            h,
-        );
-        b.omega[i] = integrate::angular_velocity(&b.rot[i], &b.inertia[i], &b.ang_mom[i]);
-    }
+    let (force, torque, rolling, budget) = (&b.force, &b.torque, &b.rolling, &b.rolling_budget);
+    let (mass, rot, inertia) = (&b.mass, &b.rot, &b.inertia);
+    let (alive, asleep) = (&b.alive, &b.asleep);
+    (&mut b.vel, &mut b.ang_mom, &mut b.omega)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(BODIES_PER_TASK)
+        .for_each(|(i, (vel, ang_mom, omega))| {
+            if !alive[i] || asleep[i] {
+                return;
+            }
+            integrate::kick_with_rolling(
+                vel,
+                ang_mom,
+                &force[i],
+                &torque[i],
+                &rolling[i],
+                budget[i],
+                1.0 / mass[i],
+                &g,
+                h,
+            );
+            *omega = integrate::angular_velocity(&rot[i], &inertia[i], ang_mom);
+        });
 }
 
 /// Apply every listed contact: blocks are evaluated in parallel (each summing its own pairs in
@@ -279,6 +291,10 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         return blk.total; // at rest together: the last force holds (`SleepOptions`)
     }
     let mut t = BlockTotal::default();
+    let paths = a.path + b.path;
+    if blk.clear_of(paths) {
+        return t; // out of reach, found without the relative pose or the pairs
+    }
     let now = BuiltPose::of(&a.rot, &a.pos, &b.rot, &b.pos);
     let (rel, shift) = (now.rot, now.shift);
     let coeffs = &c.coeffs[blk.coeff as usize];
@@ -286,7 +302,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     // only the pairs whose build gap the relative motion since the build may have closed
     let mut moved = blk.since.moved(&now, b.rho);
     if moved > c.rebase_at {
-        rebase(blk, c, now);
+        rebase(blk, c, now, paths);
         moved = 0.0;
     }
     for p in blk.to_test(moved) {
@@ -333,12 +349,13 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
 }
 
 /// Re-measure a seed block's gaps at the bodies' current relative pose `now` and re-sort it,
-/// history moving with the pairs, so that its near prefix is short again.
-fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose) {
+/// their paths summing to `paths`, history moving with the pairs, so that its near prefix is
+/// short again.
+fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose, paths: f64) {
     for p in blk.pairs.iter_mut() {
         p.gap = sphere_gap(c.centers, c.radii, p.sa as usize, p.sb as usize, &now);
     }
-    blk.resort(now);
+    blk.resort(now, paths);
 }
 
 /// The sphere-wall pairs of one (wall, body) that may touch, summed; `torque_b` is the torque on
@@ -355,7 +372,7 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
     // a wall that never moves: only the spheres the seed's path since the build may have
     // brought to it; a moving one: all
     let moved = match now.fixed {
-        true => b.path - blk.since,
+        true => b.path - blk.paths,
         false => f64::INFINITY,
     };
     let key = blk.key;
@@ -404,38 +421,42 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
     t
 }
 
-/// Sum the block totals into the bodies (each body in block order) and the walls.
+/// Sum the block totals into the bodies (each body in block order, bodies in parallel) and the
+/// walls.
 fn gather(world: &mut World) -> StepStats {
+    use rayon::prelude::*;
     let b = &mut world.bodies;
     let mut stats = StepStats::default();
-    for i in 0..b.pos.len() {
-        let (mut f, mut t, mut r, mut budget) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
-        for &e in world.incidence.of_body(i) {
-            let tot = &world.pairs[(e >> 1) as usize].total;
-            if e & 1 == 0 {
-                f += tot.force;
-                t += tot.torque_a;
-                r += tot.rolling_a;
-                budget += tot.budget_a;
-            } else {
-                f -= tot.force;
-                t += tot.torque_b;
-                r += tot.rolling_b;
-                budget += tot.budget_b;
+    let (pairs, wall_pairs) = (&world.pairs, &world.wall_pairs);
+    let (incidence, wall_incidence) = (&world.incidence, &world.wall_incidence);
+    (&mut b.force, &mut b.torque, &mut b.rolling, &mut b.rolling_budget)
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(BODIES_PER_TASK)
+        .for_each(|(i, (f, t, r, budget))| {
+            (*f, *t, *r, *budget) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
+            for &e in incidence.of_body(i) {
+                let tot = &pairs[(e >> 1) as usize].total;
+                if e & 1 == 0 {
+                    *f += tot.force;
+                    *t += tot.torque_a;
+                    *r += tot.rolling_a;
+                    *budget += tot.budget_a;
+                } else {
+                    *f -= tot.force;
+                    *t += tot.torque_b;
+                    *r += tot.rolling_b;
+                    *budget += tot.budget_b;
+                }
             }
-        }
-        for &e in world.wall_incidence.of_body(i) {
-            let tot = &world.wall_pairs[(e >> 1) as usize].total;
-            f += tot.force;
-            t += tot.torque_a;
-            r += tot.rolling_a;
-            budget += tot.budget_a;
-        }
-        b.force[i] = f;
-        b.torque[i] = t;
-        b.rolling[i] = r;
-        b.rolling_budget[i] = budget;
-    }
+            for &e in wall_incidence.of_body(i) {
+                let tot = &wall_pairs[(e >> 1) as usize].total;
+                *f += tot.force;
+                *t += tot.torque_a;
+                *r += tot.rolling_a;
+                *budget += tot.budget_a;
+            }
+        });
     world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
     world
         .wall_torque

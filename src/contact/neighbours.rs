@@ -78,7 +78,7 @@ macro_rules! listed {
 }
 
 listed!(SpherePair, (u32, u32), BuiltPose, |p| (p.sa, p.sb));
-listed!(WallPair, u32, f64, |p| p.sphere);
+listed!(WallPair, u32, (), |p| p.sphere);
 
 /// A body pair's relative pose at its block's build: b's frame -> a's frame, and b's centre in
 /// a's frame.
@@ -165,21 +165,28 @@ pub struct PairBlock<T: Listed> {
     pub tested: u32,
     /// The pairs, by gap at the build (ties by identity).
     pub pairs: Vec<T>,
-    /// Where the block was built (seed pairs: the relative pose; wall pairs: the seed's path).
+    /// Where the block was built (seed pairs: the relative pose).
     pub since: T::Since,
+    /// The accumulated paths of the block's bodies at `since` (seed pairs: the sum of the two;
+    /// wall pairs: the seed's). No gap has closed by more than their growth since.
+    pub paths: f64,
+    /// The smallest build gap (that of the first pair), kept with the block so that a block
+    /// whose pairs are all out of reach is passed over without reading them.
+    pub nearest: f32,
     /// What the block's touching pairs add up to in the current step.
     pub total: BlockTotal,
 }
 
 impl<T: Listed> PairBlock<T> {
-    /// A block of `pairs` (sorted here by gap) built at `since`, taking over the history of the
-    /// same pairs in `old`, and its last total (which a block of sleeping seeds keeps,
-    /// `SleepOptions`).
+    /// A block of `pairs` (sorted here by gap) built at `since`, the bodies' paths then summing
+    /// to `paths`, taking over the history of the same pairs in `old`, and its last total (which
+    /// a block of sleeping seeds keeps, `SleepOptions`).
     pub fn new(
         key: (u32, u32),
         coeff: u32,
         mut pairs: Vec<T>,
         since: T::Since,
+        paths: f64,
         old: Option<&PairBlock<T>>,
     ) -> Self {
         sort_by_gap(&mut pairs);
@@ -202,17 +209,21 @@ impl<T: Listed> PairBlock<T> {
             key,
             coeff,
             tested: pairs.len() as u32,
+            nearest: nearest_gap(&pairs),
             pairs,
             since,
+            paths,
             total: old.map_or_else(BlockTotal::default, |o| o.total),
         }
     }
 
-    /// Sort the pairs again after their gaps were re-measured at `since` (history moves with
-    /// them).
-    pub fn resort(&mut self, since: T::Since) {
+    /// Sort the pairs again after their gaps were re-measured at `since`, the bodies' paths then
+    /// summing to `paths` (history moves with the pairs).
+    pub fn resort(&mut self, since: T::Since, paths: f64) {
         sort_by_gap(&mut self.pairs);
+        self.nearest = nearest_gap(&self.pairs);
         self.since = since;
+        self.paths = paths;
         self.tested = self.pairs.len() as u32;
     }
 
@@ -221,11 +232,22 @@ impl<T: Listed> PairBlock<T> {
     #[inline]
     pub fn near(&self, moved: f64) -> usize {
         let reach = moved + NEAR_SLACK;
+        if reach <= self.nearest as f64 {
+            return 0;
+        }
         // a linear scan: the prefix is short, and a bisection would read pairs far beyond it
         self.pairs
             .iter()
             .position(|p| p.gap() as f64 >= reach)
             .unwrap_or(self.pairs.len())
+    }
+
+    /// Whether no pair can touch now, the bodies' paths summing to `paths`, without reading the
+    /// pairs: none was tested last step, and the paths have grown less than the nearest gap
+    /// since the build (a gap closes by at most the paths of its two spheres).
+    #[inline]
+    pub fn clear_of(&self, paths: f64) -> bool {
+        self.tested == 0 && paths - self.paths + NEAR_SLACK <= self.nearest as f64
     }
 
     /// The pairs to test this step, the bodies having moved `moved` relative to each other since
@@ -243,6 +265,11 @@ impl<T: Listed> PairBlock<T> {
         self.tested = n as u32;
         &mut self.pairs[..n]
     }
+}
+
+/// The smallest gap of pairs sorted by gap (infinite for none).
+fn nearest_gap<T: Listed>(pairs: &[T]) -> f32 {
+    pairs.first().map_or(f32::INFINITY, |p| p.gap())
 }
 
 /// Sort listed pairs by gap at the build, ties by identity (deterministic).
@@ -389,10 +416,10 @@ mod tests {
         };
         let at = BuiltPose::default();
         let old_pairs = vec![p(1, 0, 0.0, 1.0), p(3, 0, 1.0, 3.0), p(5, 2, 2.0, 0.0)];
-        let old = PairBlock::new((0, 1), 0, old_pairs, at, None);
+        let old = PairBlock::new((0, 1), 0, old_pairs, at, 0.0, None);
         // (3, 0) is now the nearest pair: its history moves with it; (1, 0) is gone
         let new_pairs = vec![p(0, 0, 0.5, 0.0), p(3, 0, -1.0, 0.0), p(4, 0, 0.7, 0.0)];
-        let mut new = PairBlock::new((0, 1), 0, new_pairs, at, Some(&old));
+        let mut new = PairBlock::new((0, 1), 0, new_pairs, at, 0.0, Some(&old));
         let ids: Vec<_> = new.pairs.iter().map(|q| (q.sa, q.history)).collect();
         assert_eq!(ids, vec![(3, h(3.0)), (0, h(0.0)), (4, h(0.0))]);
         // only pairs whose build gap the motion may have closed are near

@@ -14,6 +14,7 @@
 //! A cheap test first: each seed's accumulated path (a bound of how far any of its spheres has
 //! moved); the exact relative-pose bound is evaluated only when the two paths exceed the budget.
 
+use std::collections::HashMap;
 use std::mem::take;
 
 use nalgebra::Translation3;
@@ -60,61 +61,37 @@ struct Pose {
     budget: f64,
 }
 
-/// The validity records of one kind of block, sorted by key, stored in two parallel lists by
-/// use (`Hot`, `Pose`), with the last lists' buffers kept for the next (no allocation when the
-/// candidates change).
+/// The validity records of one kind of block, one per candidate key, in no order (each key's
+/// place is in `slot`), stored in two parallel lists by use (`Hot`, `Pose`). A candidate that
+/// comes or goes is a push or a swap-remove, not a rewrite of the list.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Records {
     hot: Vec<Hot>,
     cold: Vec<Pose>,
-    spare: (Vec<Hot>, Vec<Pose>),
+    slot: HashMap<Key, u32>,
+}
+
+/// Candidate keys that appeared and disappeared since the last update.
+#[derive(Clone, Debug, Default)]
+struct KeyChange {
+    added: Vec<Key>,
+    lost: Vec<Key>,
 }
 
 impl Records {
-    /// Number of records.
-    pub fn len(&self) -> usize {
-        self.hot.len()
-    }
-
     /// Key of record `k`.
     fn key(&self, k: usize) -> Key {
         self.hot[k].key
     }
 
-    /// Replace the records by those `fill` writes into the spare buffers.
-    fn rewrite<R>(&mut self, fill: impl FnOnce(&Records, &mut Records) -> R) -> R {
-        let (mut hot, mut cold) = take(&mut self.spare);
-        hot.clear();
-        cold.clear();
-        let mut next = Records {
-            hot,
-            cold,
-            spare: (Vec::new(), Vec::new()),
-        };
-        let r = fill(self, &mut next);
-        let old = std::mem::replace(self, next);
-        self.spare = (old.hot, old.cold);
-        r
+    /// Whether `key` has a record.
+    fn contains(&self, key: Key) -> bool {
+        self.slot.contains_key(&key)
     }
 
-    fn push(&mut self, w: Watch) {
-        self.hot.push(Hot {
-            key: w.key,
-            limit: w.limit,
-        });
-        self.cold.push(Pose {
-            at: w.at,
-            budget: w.budget,
-        });
-    }
-
-    /// Copy record `k` of `other` to the end.
-    fn push_from(&mut self, other: &Records, k: usize) {
-        self.hot.push(other.hot[k]);
-        self.cold.push(other.cold[k]);
-    }
-
-    fn set(&mut self, k: usize, w: Watch) {
+    /// Overwrite the record of `w.key`, which exists.
+    fn set(&mut self, w: Watch) {
+        let k = self.slot[&w.key] as usize;
         self.hot[k] = Hot {
             key: w.key,
             limit: w.limit,
@@ -123,6 +100,39 @@ impl Records {
             at: w.at,
             budget: w.budget,
         };
+    }
+
+    /// What changes when the candidates become `keys` (sorted).
+    fn change_to(&self, keys: &[Key]) -> KeyChange {
+        KeyChange {
+            added: keys.iter().copied().filter(|k| !self.contains(*k)).collect(),
+            lost: (self.hot.iter().map(|h| h.key))
+                .filter(|k| keys.binary_search(k).is_err())
+                .collect(),
+        }
+    }
+
+    /// Drop the records of the lost keys; add one to be built for each added key.
+    fn apply(&mut self, change: &KeyChange) {
+        for key in &change.lost {
+            if let Some(k) = self.slot.remove(key) {
+                let k = k as usize;
+                self.hot.swap_remove(k);
+                self.cold.swap_remove(k);
+                if let Some(moved) = self.hot.get(k) {
+                    self.slot.insert(moved.key, k as u32);
+                }
+            }
+        }
+        for &key in &change.added {
+            let w = Watch::placeholder(key);
+            self.slot.insert(key, self.hot.len() as u32);
+            self.hot.push(Hot { key, limit: w.limit });
+            self.cold.push(Pose {
+                at: w.at,
+                budget: w.budget,
+            });
+        }
     }
 }
 
@@ -172,26 +182,37 @@ impl World {
             + from.rotation.angle_to(&now.rotation) * wall.shape.extent_about(&from.pivot)
     }
 
-    /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement).
+    /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement;
+    /// seeds in parallel).
     fn advance_paths(&mut self) {
+        use rayon::prelude::*;
         let b = &mut self.bodies;
-        for i in 0..b.pos.len() {
-            if !b.alive[i] {
-                continue;
-            }
-            let rho = self.seed_types[b.seed_type[i] as usize].bounding_radius;
-            b.path[i] += (b.pos[i] - b.last_pos[i]).norm() + b.q[i].angle_to(&b.last_q[i]) * rho;
-            b.last_pos[i] = b.pos[i];
-            b.last_q[i] = b.q[i];
-        }
+        let (pos, q, alive, seed_type) = (&b.pos, &b.q, &b.alive, &b.seed_type);
+        let types = &self.seed_types;
+        (&mut b.path, &mut b.last_pos, &mut b.last_q)
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(i, (path, last_pos, last_q))| {
+                if !alive[i] {
+                    return;
+                }
+                let rho = types[seed_type[i] as usize].bounding_radius;
+                *path += (pos[i] - *last_pos).norm() + q[i].angle_to(last_q) * rho;
+                *last_pos = pos[i];
+                *last_q = q[i];
+            });
     }
 
     fn refresh(&mut self, full: bool) -> bool {
+        use rayon::prelude::*;
         let n = self.bodies.pos.len();
         self.advance_paths();
         let mut fresh = std::mem::take(&mut self.fresh);
         fresh.resize(n, false);
         let resync: Vec<bool> = (0..n)
+            .into_par_iter()
+            .with_min_len(64)
             .map(|i| {
                 self.bodies.alive[i]
                     && (full || fresh[i] || self.body_displacement(i) > self.margin)
@@ -204,19 +225,24 @@ impl World {
         let added = fresh.iter().any(|f| *f);
         let removed = self.sync_needed;
         let synced = full || removed || mesh_moved || resync.iter().any(|r| *r);
-        // the candidate keys change with the broad phase's pair events and with added or removed
-        // seeds (every seed is a candidate of every plane and cylinder wall)
-        let keys_changed = synced && (self.sync_rapier(&resync) || full || added || removed);
-        if keys_changed {
-            self.candidate_keys();
-        }
+        let events = synced && self.sync_rapier(&resync);
+        // the candidates change with the broad phase's pair events, and wholesale when seeds
+        // are added or removed (every seed is a candidate of every plane and cylinder wall)
+        let (seed_change, wall_change) = if full || added || removed {
+            let (seeds, walls) = self.candidate_keys();
+            (self.watch.change_to(&seeds), self.wall_watch.change_to(&walls))
+        } else if events {
+            self.event_changes()
+        } else {
+            Default::default()
+        };
         let built_before = self.blocks_built;
         let half = 0.5 * self.skin;
         let wall_moved: Vec<bool> = (0..self.walls.len())
             .map(|w| full || self.wall_displacement(w, &self.wall_ref[w]) > half)
             .collect();
-        let seeds = self.refresh_seed_blocks(full, keys_changed);
-        let walls = self.refresh_wall_blocks(keys_changed, &wall_moved);
+        let seeds = self.refresh_seed_blocks(full, &seed_change);
+        let walls = self.refresh_wall_blocks(&wall_change, &wall_moved);
         for (w, m) in wall_moved.iter().enumerate() {
             if *m {
                 self.wall_ref[w] = self.wall_pose[w];
@@ -239,18 +265,13 @@ impl World {
 
     /// The candidate keys in seed and wall ids, sorted: seed pairs from the broad phase; every
     /// (plane or cylinder wall, seed); (mesh, seed) pairs from the broad phase.
-    fn candidate_keys(&mut self) {
-        let owner = |c: u32| self.rapier.owners[c as usize];
-        // the last lists' buffers, reused
-        let (mut seeds, mut walls) = (take(&mut self.seed_keys), take(&mut self.wall_keys));
-        seeds.clear();
-        walls.clear();
-        for &(c1, c2) in &self.rapier.candidates {
-            match (owner(c1), owner(c2)) {
-                (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => seeds.push((a.min(b), a.max(b))),
-                (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
-                | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => walls.push((w, s)),
-                _ => {}
+    fn candidate_keys(&self) -> (Vec<Key>, Vec<Key>) {
+        let (mut seeds, mut walls) = (Vec::new(), Vec::new());
+        for &pair in &self.rapier.candidates {
+            match self.key_of(pair) {
+                Some((key, true)) => seeds.push(key),
+                Some((key, false)) => walls.push(key),
+                None => {}
             }
         }
         for (w, wall) in self.walls.iter().enumerate() {
@@ -263,8 +284,44 @@ impl World {
         seeds.dedup();
         walls.sort_unstable();
         walls.dedup();
-        self.seed_keys = seeds;
-        self.wall_keys = walls;
+        (seeds, walls)
+    }
+
+    /// The candidate key of a collider pair, and whether it is a seed pair (else a (mesh, seed)
+    /// pair); None for a pair of walls.
+    fn key_of(&self, (c1, c2): (u32, u32)) -> Option<(Key, bool)> {
+        let owner = |c: u32| self.rapier.owners[c as usize];
+        match (owner(c1), owner(c2)) {
+            (Some(Owner::Seed(a)), Some(Owner::Seed(b))) => Some(((a.min(b), a.max(b)), true)),
+            (Some(Owner::Wall(w)), Some(Owner::Seed(s)))
+            | (Some(Owner::Seed(s)), Some(Owner::Wall(w))) => Some(((w, s), false)),
+            _ => None,
+        }
+    }
+
+    /// The candidate keys (seed pairs, wall pairs) that the broad phase's last pair events added
+    /// and removed.
+    fn event_changes(&self) -> (KeyChange, KeyChange) {
+        let r = &self.rapier;
+        let mut pairs: Vec<(u32, u32)> = r.events.iter().map(collider_pair).collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        let (mut seeds, mut walls) = (KeyChange::default(), KeyChange::default());
+        for pair in pairs {
+            let Some((key, is_seed_pair)) = self.key_of(pair) else {
+                continue;
+            };
+            let (change, records) = match is_seed_pair {
+                true => (&mut seeds, &self.watch),
+                false => (&mut walls, &self.wall_watch),
+            };
+            match (r.candidates.contains(&pair), records.contains(key)) {
+                (true, false) => change.added.push(key),
+                (false, true) => change.lost.push(key),
+                _ => {}
+            }
+        }
+        (seeds, walls)
     }
 
     /// Whether the block of seed pair `w` may now miss a sphere pair within the skin; when the
@@ -287,7 +344,7 @@ impl World {
 
     /// Rebuild stale seed blocks; when the candidates changed, also build those of new candidates
     /// and drop those of lost ones. Returns whether the block list changed shape.
-    fn refresh_seed_blocks(&mut self, full: bool, keys_changed: bool) -> bool {
+    fn refresh_seed_blocks(&mut self, full: bool, change: &KeyChange) -> bool {
         use rayon::prelude::*;
         let mut watch = take(&mut self.watch);
         let stale: Vec<bool> = watch
@@ -298,8 +355,7 @@ impl World {
             .map(|(h, w)| full || self.seed_block_stale(h, w))
             .collect();
         let mut blocks = take(&mut self.pairs);
-        let keys = keys_changed.then_some(&self.seed_keys[..]);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 1, |k, old| {
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, change, 1, |k, old| {
             self.build_seed_block(k, old)
         });
         (self.watch, self.pairs) = (watch, blocks);
@@ -309,7 +365,7 @@ impl World {
 
     /// Rebuild wall blocks of seeds or walls that moved half a skin; when the candidates
     /// changed, follow them. Returns whether the block list changed shape.
-    fn refresh_wall_blocks(&mut self, keys_changed: bool, wall_moved: &[bool]) -> bool {
+    fn refresh_wall_blocks(&mut self, change: &KeyChange, wall_moved: &[bool]) -> bool {
         let path = &self.bodies.path;
         let stale: Vec<bool> = self
             .wall_watch
@@ -318,8 +374,7 @@ impl World {
             .map(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
             .collect();
         let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
-        let keys = keys_changed.then_some(&self.wall_keys[..]);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, keys, 16, |k, old| {
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, change, 16, |k, old| {
             self.build_wall_block(k, old)
         });
         (self.wall_watch, self.wall_pairs) = (watch, blocks);
@@ -364,7 +419,8 @@ impl World {
                 }
             })
             .collect();
-        (watch, Some(PairBlock::new((a, b), coeff, pairs, at, old)))
+        let paths = bd.path[ia] + bd.path[ib];
+        (watch, Some(PairBlock::new((a, b), coeff, pairs, at, paths, old)))
     }
 
     /// The block of wall `w` and seed `i` and its record.
@@ -381,7 +437,8 @@ impl World {
             budget,
             limit: path0 + budget,
         };
-        let block = (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, path0, old));
+        let block =
+            (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, (), path0, old));
         (watch, block)
     }
 
@@ -489,21 +546,9 @@ impl World {
         r.removed.clear();
         for e in &r.events {
             match e {
-                BroadPhasePairEvent::AddPair(p) => {
-                    let (a, b) = (
-                        p.collider1.into_raw_parts().0,
-                        p.collider2.into_raw_parts().0,
-                    );
-                    r.candidates.insert((a.min(b), a.max(b)));
-                }
-                BroadPhasePairEvent::DeletePair(p) => {
-                    let (a, b) = (
-                        p.collider1.into_raw_parts().0,
-                        p.collider2.into_raw_parts().0,
-                    );
-                    r.candidates.remove(&(a.min(b), a.max(b)));
-                }
-            }
+                BroadPhasePairEvent::AddPair(_) => r.candidates.insert(collider_pair(e)),
+                BroadPhasePairEvent::DeletePair(_) => r.candidates.remove(&collider_pair(e)),
+            };
         }
         if had_removed {
             // drop pairs whose collider is gone (removed seeds)
@@ -520,15 +565,21 @@ impl World {
     }
 }
 
-/// Bring one kind of blocks up to date: without `keys` (candidates unchanged) the stale blocks
-/// are rebuilt in place; with them, every key without a valid record is built and lost keys are
-/// dropped. `build(key, old block)` searches one pair. Returns whether the list changed shape
-/// and how many blocks were built.
+/// The collider pair (lower index first) of a broad-phase pair event.
+fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
+    let (BroadPhasePairEvent::AddPair(p) | BroadPhasePairEvent::DeletePair(p)) = e;
+    let (a, b) = (p.collider1.into_raw_parts().0, p.collider2.into_raw_parts().0);
+    (a.min(b), a.max(b))
+}
+
+/// Bring one kind of blocks up to date: the blocks of `stale` records are rebuilt, lost keys
+/// dropped and added ones built (`change`). `build(key, old block)` searches one pair. Returns
+/// whether the list changed shape and how many blocks were built.
 fn refresh_blocks<T, F>(
     watch: &mut Records,
     blocks: &mut Vec<PairBlock<T>>,
     stale: &[bool],
-    keys: Option<&[(u32, u32)]>,
+    change: &KeyChange,
     min_len: usize,
     build: F,
 ) -> (bool, usize)
@@ -538,81 +589,33 @@ where
     F: Fn((u32, u32), Option<&PairBlock<T>>) -> (Watch, Option<PairBlock<T>>) + Sync,
 {
     use rayon::prelude::*;
-    let Some(keys) = keys else {
-        let jobs: Vec<usize> = (0..stale.len()).filter(|&k| stale[k]).collect();
-        if jobs.is_empty() {
-            return (false, 0);
-        }
-        let old: &[PairBlock<T>] = blocks;
-        let built: Vec<_> = jobs
-            .par_iter()
-            .with_min_len(min_len)
-            .map(|&k| build(watch.key(k), old_block(old, watch.key(k))))
-            .collect();
-        let rebuilt = replace_records(watch, &jobs, built);
-        return (apply_in_place(blocks, rebuilt), jobs.len());
-    };
-    let (jobs, lost) = watch.rewrite(|old, next| plan(old, stale, keys, next));
+    let mut jobs: Vec<Key> = (0..stale.len())
+        .filter(|&k| stale[k])
+        .map(|k| watch.key(k))
+        .collect();
+    if !change.lost.is_empty() || !change.added.is_empty() {
+        watch.apply(change);
+        jobs.retain(|k| watch.contains(*k));
+        jobs.extend_from_slice(&change.added);
+    }
+    if jobs.is_empty() && change.lost.is_empty() {
+        return (false, 0);
+    }
     let old: &[PairBlock<T>] = blocks;
     let built: Vec<_> = jobs
         .par_iter()
         .with_min_len(min_len)
-        .map(|&(_, k)| build(k, old_block(old, k)))
+        .map(|&k| build(k, old_block(old, k)))
         .collect();
     // most candidates that come and go are far pairs without a block: the blocks then keep
-    // their places, and only the records are merged
-    let mut rebuilt = Vec::with_capacity(jobs.len() + lost.len());
-    for (&(at, key), (w, blk)) in jobs.iter().zip(built) {
-        watch.set(at, w);
-        rebuilt.push((key, blk));
+    // their places, and only the records change
+    let mut rebuilt = Vec::with_capacity(jobs.len() + change.lost.len());
+    for (w, blk) in built {
+        watch.set(w);
+        rebuilt.push((w.key, blk));
     }
-    rebuilt.extend(lost.into_iter().map(|k| (k, None)));
+    rebuilt.extend(change.lost.iter().map(|&k| (k, None)));
     (apply_in_place(blocks, rebuilt), jobs.len())
-}
-
-/// After the candidates changed, write the new records into `next` in key order: every key of
-/// `keys` with a valid record keeps it; the others get a placeholder, returned with its place
-/// to be built. The keys of records not in `keys` are returned as lost. One pass, into reused
-/// buffers (`Records::rewrite`): the records are most of the list upkeep's memory traffic.
-fn plan(
-    watch: &Records,
-    stale: &[bool],
-    keys: &[(u32, u32)],
-    next: &mut Records,
-) -> (Vec<(usize, Key)>, Vec<Key>) {
-    let (mut jobs, mut lost) = (Vec::new(), Vec::new());
-    let mut k = 0;
-    for &key in keys {
-        while k < watch.len() && watch.key(k) < key {
-            lost.push(watch.key(k));
-            k += 1;
-        }
-        let found = k < watch.len() && watch.key(k) == key;
-        if found && !stale[k] {
-            next.push_from(watch, k);
-        } else {
-            jobs.push((next.len(), key));
-            next.push(Watch::placeholder(key));
-        }
-        k += found as usize;
-    }
-    lost.extend(watch.hot[k..].iter().map(|h| h.key));
-    (jobs, lost)
-}
-
-/// Put the rebuilt records at their places `jobs` (same keys); hand back the blocks by key.
-fn replace_records<T: Listed>(
-    watch: &mut Records,
-    jobs: &[usize],
-    built: Vec<(Watch, Option<PairBlock<T>>)>,
-) -> Vec<((u32, u32), Option<PairBlock<T>>)> {
-    jobs.iter()
-        .zip(built)
-        .map(|(&k, (w, b))| {
-            watch.set(k, w);
-            (w.key, b)
-        })
-        .collect()
 }
 
 /// Apply rebuilt blocks of unchanged keys: in place where a block stays non-empty; blocks that
@@ -622,7 +625,7 @@ fn apply_in_place<T: Listed>(
     mut rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
 ) -> bool {
     let (mut added, mut removed) = (Vec::new(), Vec::new());
-    rebuilt.sort_unstable_by_key(|r| r.0); // rebuilt and lost keys come as two sorted runs
+    rebuilt.sort_unstable_by_key(|r| r.0);
     for (key, blk) in rebuilt {
         match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
             (Ok(p), Some(b)) => blocks[p] = b,

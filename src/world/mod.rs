@@ -241,14 +241,10 @@ pub struct World {
     pub rebuilds: u64,
     /// Blocks (body pairs or wall-body pairs) searched so far.
     pub blocks_built: u64,
-    /// Validity records of the seed-pair blocks, one per candidate pair (sorted by key).
+    /// Validity records of the seed-pair blocks, one per candidate pair.
     watch: lists::Records,
-    /// Validity records of the wall blocks (sorted by key).
+    /// Validity records of the wall blocks, one per candidate pair.
     wall_watch: lists::Records,
-    /// Candidate seed pairs after the last broad-phase update (sorted).
-    seed_keys: Vec<(u32, u32)>,
-    /// Candidate (wall, seed) pairs after the last broad-phase update (sorted).
-    wall_keys: Vec<(u32, u32)>,
     /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
     pub rebuild_every_step: bool,
     pub(crate) lists_valid: bool,
@@ -345,8 +341,6 @@ impl World {
             blocks_built: 0,
             watch: Default::default(),
             wall_watch: Default::default(),
-            seed_keys: vec![],
-            wall_keys: vec![],
             rebuild_every_step: false,
             lists_valid: false,
             fresh: vec![],
