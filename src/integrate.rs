@@ -6,7 +6,7 @@
 //! (x: h/2, y: h/2, z: h, y: h/2, x: h/2), which carries the gyroscopic term exactly and
 //! keeps the kinetic energy error bounded (no drift).
 
-use nalgebra::{Matrix3, Unit, UnitQuaternion};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion};
 
 use crate::Vec3;
 
@@ -65,18 +65,41 @@ pub fn drift(
 }
 
 /// Exact rotation about body axis `k` by the angle h pi_k / I_k (one DLM sub-flow); updates the
-/// body-frame momentum `pi` and the orientation `q`.
+/// body-frame momentum `pi` and the orientation `q`, written out for a turn about a body axis.
 fn axis_flow(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: &Vec3, k: usize, h: f64) {
     let angle = h * pi[k] / inertia[k];
     if angle == 0.0 {
         return;
     }
-    let mut axis = Vec3::zeros();
-    axis[k] = 1.0;
-    let r = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), angle);
-    // body momentum rotates the other way: pi <- R(-angle) pi
-    *pi = r.inverse_transform_vector(pi);
-    *q *= r;
+    let (s, c) = half_sin_cos(angle);
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3); // e_i x e_j = e_k
+    // body momentum rotates the other way: pi <- R_k(-angle) pi
+    let (cos, sin) = (c * c - s * s, 2.0 * s * c);
+    let (pi_i, pi_j) = (pi[i], pi[j]);
+    pi[i] = cos * pi_i + sin * pi_j;
+    pi[j] = cos * pi_j - sin * pi_i;
+    // q <- q (cos(angle/2), sin(angle/2) e_k); coordinates (x, y, z, w)
+    let v = q.as_ref().coords;
+    let mut r = v;
+    r[3] = c * v[3] - s * v[k];
+    r[k] = c * v[k] + s * v[3];
+    r[i] = c * v[i] + s * v[j];
+    r[j] = c * v[j] - s * v[i];
+    *q = UnitQuaternion::new_unchecked(Quaternion::from(r));
+}
+
+/// sin and cos of half `angle`: for the small turns of one step, by their Taylor series to
+/// round-off (the first omitted terms, x^7/5040 and x^8/40320, are below 1e-22 of the result
+/// for |x| < 1e-3), otherwise by the library.
+fn half_sin_cos(angle: f64) -> (f64, f64) {
+    let x = 0.5 * angle;
+    if x.abs() >= 1e-3 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
+    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    (sin, cos)
 }
 
 /// The DLM splitting of the free rigid body over `dt` (world momentum unchanged).
@@ -110,6 +133,31 @@ pub fn rotational_energy(rot: &Matrix3<f64>, inertia: &Vec3, ang_mom: &Vec3) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn half_sin_cos_matches_the_library_to_round_off() {
+        for angle in [0.0, 1e-9, -3e-5, 1.2e-3, -1.999e-3, 2.001e-3, 0.7, -2.5] {
+            let (s, c) = half_sin_cos(angle);
+            let (s0, c0) = (0.5 * angle).sin_cos();
+            assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {angle}");
+            assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {angle}");
+        }
+    }
+
+    #[test]
+    fn axis_flow_is_the_turn_about_the_body_axis() {
+        let inertia = Vec3::new(1.0, 2.0, 3.5);
+        for k in 0..3 {
+            let mut q = UnitQuaternion::from_euler_angles(0.3, -0.7, 1.2);
+            let mut pi = Vec3::new(0.4, -1.3, 0.8);
+            let (q0, pi0) = (q, pi);
+            axis_flow(&mut q, &mut pi, &inertia, k, 0.37);
+            let angle = 0.37 * pi0[k] / inertia[k];
+            let r = UnitQuaternion::from_axis_angle(&Vec3::ith_axis(k), angle);
+            assert!((q.into_inner() - (q0 * r).into_inner()).norm() < 1e-14, "axis {k}");
+            assert!((pi - r.inverse_transform_vector(&pi0)).norm() < 1e-14, "axis {k}");
+        }
+    }
 
     #[test]
     fn free_asymmetric_body_conserves_momentum_and_energy() {

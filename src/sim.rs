@@ -4,7 +4,7 @@
 
 use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::contact::neighbours::{
-    sphere_gap, BlockTotal, BuiltPose, History, Listed, PairBlock, SpherePair, WallPair,
+    sphere_gap, BlockTotal, BuiltPose, Listed, PairBlock, SpherePair, WallPair,
 };
 use crate::error::{Error, Result};
 use crate::integrate;
@@ -126,7 +126,6 @@ fn half_kick(world: &mut World) {
 /// order), then each body gathers its blocks in block order, so the result does not depend on
 /// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
-    use rayon::prelude::*;
     let walls_now: Vec<WallState> = world
         .walls
         .iter()
@@ -142,24 +141,23 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         coeffs: &world.coeffs,
         walls: &world.walls,
         walls_now: &walls_now,
+        wall_paths: &world.wall_path,
         rolling: world.options.rolling,
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
         rebase_at: REBASE_SKINS * world.skin,
     };
-    world
-        .pairs
-        .par_chunks_mut(BLOCKS_PER_TASK)
-        .for_each(|chunk| each_prefetched(chunk, |blk| blk.total = seed_block(&ctx, blk)));
-    world
-        .wall_pairs
-        .par_chunks_mut(BLOCKS_PER_TASK)
-        .for_each(|chunk| each_prefetched(chunk, |blk| blk.total = wall_block(&ctx, blk)));
+    let seeds = each_block(&mut world.pairs, |blk| seed_block(&ctx, blk));
+    let walls = each_block(&mut world.wall_pairs, |blk| wall_block(&ctx, blk));
     world.snaps = snaps;
-    let stats = gather(world);
-    let seed_worst = world.pairs.iter().find_map(|b| b.total.worst);
-    let worst = seed_worst.or_else(|| world.wall_pairs.iter().find_map(|b| b.total.worst));
-    if let Some((body, delta, r)) = worst {
+    gather(world);
+    let stats = StepStats {
+        contacts: seeds.contacts,
+        wall_contacts: walls.contacts,
+        max_overlap: seeds.max_overlap.max(walls.max_overlap),
+        max_normal_force: seeds.max_normal_force.max(walls.max_normal_force),
+    };
+    if let Some((body, delta, r)) = seeds.worst.or(walls.worst) {
         return Err(Error::Blowup {
             step: world.steps,
             body: body as usize,
@@ -182,6 +180,57 @@ const BLOCKS_PER_TASK: usize = 16;
 
 /// How many blocks ahead the contact loop asks the cache for a block's records.
 const PREFETCH_AHEAD: usize = 2;
+
+/// What a run of blocks adds to a step's statistics, and its first contact deeper than allowed.
+/// Reduced in block order, so the same on any number of threads.
+#[derive(Clone, Copy, Debug, Default)]
+struct Summary {
+    contacts: usize,
+    max_overlap: f64,
+    max_normal_force: f64,
+    worst: Option<(u32, f64, f64)>,
+}
+
+impl Summary {
+    /// Add one block's total.
+    fn add(&mut self, t: &BlockTotal) {
+        self.contacts += t.contacts as usize;
+        self.max_overlap = self.max_overlap.max(t.max_overlap);
+        self.max_normal_force = self.max_normal_force.max(t.max_normal_force);
+        self.worst = self.worst.or(t.worst);
+    }
+
+    /// This run followed by `later`.
+    fn then(mut self, later: Summary) -> Summary {
+        self.contacts += later.contacts;
+        self.max_overlap = self.max_overlap.max(later.max_overlap);
+        self.max_normal_force = self.max_normal_force.max(later.max_normal_force);
+        self.worst = self.worst.or(later.worst);
+        self
+    }
+}
+
+/// Evaluate every block in parallel (`total = eval(block)`), summarising them as they go.
+fn each_block<T: Listed + Send>(
+    blocks: &mut [PairBlock<T>],
+    eval: impl Fn(&mut PairBlock<T>) -> BlockTotal + Sync,
+) -> Summary
+where
+    T::Since: Send,
+{
+    use rayon::prelude::*;
+    blocks
+        .par_chunks_mut(BLOCKS_PER_TASK)
+        .map(|chunk| {
+            let mut s = Summary::default();
+            each_prefetched(chunk, |blk| {
+                blk.total = eval(blk);
+                s.add(&blk.total);
+            });
+            s
+        })
+        .reduce(Summary::default, Summary::then)
+}
 
 /// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
 /// `PREFETCH_AHEAD` further on first: each block's pairs (with their history) are a separate
@@ -235,8 +284,9 @@ pub struct BodySnap {
 
 /// The contact loops' view of every body (dead ones included, never listed).
 fn snapshot(b: &Bodies, types: &[SeedType], out: &mut Vec<BodySnap>) {
+    use rayon::prelude::*;
     out.clear();
-    out.extend((0..b.pos.len()).map(|i| {
+    out.par_extend((0..b.pos.len()).into_par_iter().with_min_len(64).map(|i| {
         let t = &types[b.seed_type[i] as usize];
         BodySnap {
             rot: b.rot[i],
@@ -260,6 +310,8 @@ struct Ctx<'a> {
     coeffs: &'a [PairCoefficients],
     walls: &'a [Wall],
     walls_now: &'a [WallState],
+    /// Each wall's accumulated path (m).
+    wall_paths: &'a [f64],
     rolling: RollingOptions,
     dt: f64,
     frac: f64,
@@ -312,7 +364,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         let dist2 = d_local.norm_squared();
         let rsum = ra + rb;
         if dist2 >= rsum * rsum {
-            p.history = History::default();
+            p.history.clear();
             continue;
         }
         let dist = dist2.sqrt();
@@ -369,12 +421,9 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
     }
     let mut t = BlockTotal::default();
     let coeffs = &c.coeffs[blk.coeff as usize];
-    // a wall that never moves: only the spheres the seed's path since the build may have
-    // brought to it; a moving one: all
-    let moved = match now.fixed {
-        true => b.path - blk.paths,
-        false => f64::INFINITY,
-    };
+    // only the spheres that the seed's and the wall's paths since the build may have brought
+    // to it
+    let moved = b.path + c.wall_paths[blk.key.0 as usize] - blk.paths;
     let key = blk.key;
     for p in blk.to_test(moved) {
         let r = c.radii[p.sphere as usize];
@@ -382,7 +431,7 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
         let hit = match wall.hit_at(now, &x, r, 0.0) {
             Some(h) if h.gap < 0.0 => h,
             _ => {
-                p.history = History::default();
+                p.history.clear();
                 continue;
             }
         };
@@ -423,10 +472,9 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
 
 /// Sum the block totals into the bodies (each body in block order, bodies in parallel) and the
 /// walls.
-fn gather(world: &mut World) -> StepStats {
+fn gather(world: &mut World) {
     use rayon::prelude::*;
     let b = &mut world.bodies;
-    let mut stats = StepStats::default();
     let (pairs, wall_pairs) = (&world.pairs, &world.wall_pairs);
     let (incidence, wall_incidence) = (&world.incidence, &world.wall_incidence);
     (&mut b.force, &mut b.torque, &mut b.rolling, &mut b.rolling_budget)
@@ -466,21 +514,18 @@ fn gather(world: &mut World) -> StepStats {
         let w = blk.key.0 as usize;
         world.wall_force[w] -= blk.total.force;
         world.wall_torque[w] += blk.total.torque_b;
-        stats.wall_contacts += blk.total.contacts as usize;
-        stats.max_overlap = stats.max_overlap.max(blk.total.max_overlap);
-        stats.max_normal_force = stats.max_normal_force.max(blk.total.max_normal_force);
     }
-    for blk in &world.pairs {
-        stats.contacts += blk.total.contacts as usize;
-        stats.max_overlap = stats.max_overlap.max(blk.total.max_overlap);
-        stats.max_normal_force = stats.max_normal_force.max(blk.total.max_normal_force);
-    }
-    stats
 }
 
 /// Stop with the step, the body and the cause when a body's state is not finite.
 fn check_finite(world: &World) -> Result<()> {
     let b = &world.bodies;
+    // x * 0 is 0 for a finite x and NaN otherwise: one sum tells whether every body is finite
+    let zero = |v: &Vec3| (v * 0.0).sum();
+    let flags = world.alive_seeds().map(|i| zero(&b.pos[i]) + zero(&b.vel[i]) + zero(&b.ang_mom[i]));
+    if flags.sum::<f64>() == 0.0 {
+        return Ok(());
+    }
     for i in world.alive_seeds() {
         let ok = b.pos[i]
             .iter()

@@ -152,6 +152,17 @@ pub struct History {
     pub roll: Vec3,
 }
 
+impl History {
+    /// Forget the history (the pair no longer touches), writing only when there is one: most
+    /// pairs tested are clear already, and a write would dirty their cache line.
+    #[inline]
+    pub fn clear(&mut self) {
+        if *self != History::default() {
+            *self = History::default();
+        }
+    }
+}
+
 /// The listed pairs of one body pair (or one wall and one body), sorted by their gap at the
 /// build, each with its history. A partial rebuild replaces whole blocks, so it costs
 /// O(blocks), not O(pairs).
@@ -168,7 +179,8 @@ pub struct PairBlock<T: Listed> {
     /// Where the block was built (seed pairs: the relative pose).
     pub since: T::Since,
     /// The accumulated paths of the block's bodies at `since` (seed pairs: the sum of the two;
-    /// wall pairs: the seed's). No gap has closed by more than their growth since.
+    /// wall pairs: the seed's plus the wall's). No gap has closed by more than their growth
+    /// since.
     pub paths: f64,
     /// The smallest build gap (that of the first pair), kept with the block so that a block
     /// whose pairs are all out of reach is passed over without reading them.
@@ -208,7 +220,7 @@ impl<T: Listed> PairBlock<T> {
         PairBlock {
             key,
             coeff,
-            tested: pairs.len() as u32,
+            tested: with_history(&pairs),
             nearest: nearest_gap(&pairs),
             pairs,
             since,
@@ -224,7 +236,7 @@ impl<T: Listed> PairBlock<T> {
         self.nearest = nearest_gap(&self.pairs);
         self.since = since;
         self.paths = paths;
-        self.tested = self.pairs.len() as u32;
+        self.tested = with_history(&self.pairs);
     }
 
     /// How many pairs may touch now, the block's spheres having moved at most `moved` relative
@@ -260,11 +272,20 @@ impl<T: Listed> PairBlock<T> {
         if last > n {
             self.pairs[n..last]
                 .iter_mut()
-                .for_each(|p| *p.history_mut() = History::default());
+                .for_each(|p| p.history_mut().clear());
         }
         self.tested = n as u32;
         &mut self.pairs[..n]
     }
+}
+
+/// The shortest prefix of `pairs` past which every history is zero (pairs that touch sort
+/// first, so it is short).
+fn with_history<T: Listed>(pairs: &[T]) -> u32 {
+    pairs
+        .iter()
+        .rposition(|p| p.history() != History::default())
+        .map_or(0, |k| k as u32 + 1)
 }
 
 /// The smallest gap of pairs sorted by gap (infinite for none).
@@ -422,6 +443,8 @@ mod tests {
         let mut new = PairBlock::new((0, 1), 0, new_pairs, at, 0.0, Some(&old));
         let ids: Vec<_> = new.pairs.iter().map(|q| (q.sa, q.history)).collect();
         assert_eq!(ids, vec![(3, h(3.0)), (0, h(0.0)), (4, h(0.0))]);
+        // the history ends with the first pair: only it needs clearing when out of reach
+        assert_eq!(new.tested, 1);
         // only pairs whose build gap the motion may have closed are near
         assert_eq!(new.near(0.0), 1);
         assert_eq!(new.near(0.6), 2);
@@ -432,6 +455,12 @@ mod tests {
         assert_eq!(new.to_test(0.0).len(), 1);
         assert_eq!(new.pairs[2].history, History::default());
         assert_eq!(new.pairs[0].history, h(3.0));
+        // passed over without reading the pairs only when none has history and the paths
+        // grew less than the nearest gap (-1 here: never)
+        assert!(!new.clear_of(0.0));
+        let far = vec![p(0, 0, 0.5, 0.0), p(1, 0, 0.7, 0.0)];
+        let far = PairBlock::new((0, 1), 0, far, at, 2.0, None);
+        assert!(far.clear_of(2.4) && !far.clear_of(2.6));
     }
 
     #[test]

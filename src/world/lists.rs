@@ -17,7 +17,7 @@
 use std::collections::HashMap;
 use std::mem::take;
 
-use nalgebra::Translation3;
+use nalgebra::{Translation3, UnitQuaternion};
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Owner, World};
@@ -79,11 +79,6 @@ struct KeyChange {
 }
 
 impl Records {
-    /// Key of record `k`.
-    fn key(&self, k: usize) -> Key {
-        self.hot[k].key
-    }
-
     /// Whether `key` has a record.
     fn contains(&self, key: Key) -> bool {
         self.slot.contains_key(&key)
@@ -168,7 +163,7 @@ impl World {
     fn body_displacement(&self, i: usize) -> f64 {
         let b = &self.bodies;
         let t = &self.seed_types[b.seed_type[i] as usize];
-        (b.pos[i] - b.ref_pos[i]).norm() + b.q[i].angle_to(&b.ref_q[i]) * t.bounding_radius
+        (b.pos[i] - b.ref_pos[i]).norm() + turn_chord(&b.ref_q[i], &b.q[i]) * t.bounding_radius
     }
 
     /// Largest distance any point of wall `w` may have moved since pose `from` (m).
@@ -179,12 +174,16 @@ impl World {
         }
         let now = &self.wall_pose[w];
         (from.displacement - now.displacement).norm()
-            + from.rotation.angle_to(&now.rotation) * wall.shape.extent_about(&from.pivot)
+            + turn_chord(&from.rotation, &now.rotation) * wall.shape.extent_about(&from.pivot)
     }
 
     /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement;
-    /// seeds in parallel).
+    /// seeds in parallel) and to every wall's.
     fn advance_paths(&mut self) {
+        for w in 0..self.walls.len() {
+            self.wall_path[w] += self.wall_displacement(w, &self.wall_last[w]);
+            self.wall_last[w] = self.wall_pose[w];
+        }
         use rayon::prelude::*;
         let b = &mut self.bodies;
         let (pos, q, alive, seed_type) = (&b.pos, &b.q, &b.alive, &b.seed_type);
@@ -198,7 +197,7 @@ impl World {
                     return;
                 }
                 let rho = types[seed_type[i] as usize].bounding_radius;
-                *path += (pos[i] - *last_pos).norm() + q[i].angle_to(last_q) * rho;
+                *path += (pos[i] - *last_pos).norm() + turn_chord(last_q, &q[i]) * rho;
                 *last_pos = pos[i];
                 *last_q = q[i];
             });
@@ -347,15 +346,15 @@ impl World {
     fn refresh_seed_blocks(&mut self, full: bool, change: &KeyChange) -> bool {
         use rayon::prelude::*;
         let mut watch = take(&mut self.watch);
-        let stale: Vec<bool> = watch
+        let stale: Vec<Key> = watch
             .hot
             .par_iter_mut()
             .zip(watch.cold.par_iter())
             .with_min_len(64)
-            .map(|(h, w)| full || self.seed_block_stale(h, w))
+            .filter_map(|(h, w)| (full || self.seed_block_stale(h, w)).then_some(h.key))
             .collect();
         let mut blocks = take(&mut self.pairs);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, change, 1, |k, old| {
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
             self.build_seed_block(k, old)
         });
         (self.watch, self.pairs) = (watch, blocks);
@@ -367,14 +366,12 @@ impl World {
     /// changed, follow them. Returns whether the block list changed shape.
     fn refresh_wall_blocks(&mut self, change: &KeyChange, wall_moved: &[bool]) -> bool {
         let path = &self.bodies.path;
-        let stale: Vec<bool> = self
-            .wall_watch
-            .hot
-            .iter()
-            .map(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
+        let stale: Vec<Key> = (self.wall_watch.hot.iter())
+            .filter(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
+            .map(|h| h.key)
             .collect();
         let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, &stale, change, 16, |k, old| {
+        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 16, |k, old| {
             self.build_wall_block(k, old)
         });
         (self.wall_watch, self.wall_pairs) = (watch, blocks);
@@ -431,6 +428,7 @@ impl World {
     ) -> (Watch, Option<PairBlock<WallPair>>) {
         let (coeff, pairs, budget) = self.wall_pairs_of(w as usize, i as usize);
         let path0 = self.bodies.path[i as usize];
+        let paths = path0 + self.wall_path[w as usize];
         let watch = Watch {
             key: (w, i),
             at: BuiltPose::default(),
@@ -438,7 +436,7 @@ impl World {
             limit: path0 + budget,
         };
         let block =
-            (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, (), path0, old));
+            (!pairs.is_empty()).then(|| PairBlock::new((w, i), coeff, pairs, (), paths, old));
         (watch, block)
     }
 
@@ -572,13 +570,20 @@ fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
-/// Bring one kind of blocks up to date: the blocks of `stale` records are rebuilt, lost keys
+/// How far a point at unit distance from a body's centre moves at most when the body turns
+/// from `q0` to `q1`: the chord 2 sin(theta/2) of the turn theta, i.e. twice the vector part of
+/// q0^-1 q1 (no more than theta, and exact for the point farthest from the axis).
+pub(crate) fn turn_chord(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>) -> f64 {
+    2.0 * (q0.inverse() * q1).imag().norm()
+}
+
+/// Bring one kind of blocks up to date: the blocks of the `stale` keys are rebuilt, lost keys
 /// dropped and added ones built (`change`). `build(key, old block)` searches one pair. Returns
 /// whether the list changed shape and how many blocks were built.
 fn refresh_blocks<T, F>(
     watch: &mut Records,
     blocks: &mut Vec<PairBlock<T>>,
-    stale: &[bool],
+    stale: Vec<Key>,
     change: &KeyChange,
     min_len: usize,
     build: F,
@@ -589,10 +594,7 @@ where
     F: Fn((u32, u32), Option<&PairBlock<T>>) -> (Watch, Option<PairBlock<T>>) + Sync,
 {
     use rayon::prelude::*;
-    let mut jobs: Vec<Key> = (0..stale.len())
-        .filter(|&k| stale[k])
-        .map(|k| watch.key(k))
-        .collect();
+    let mut jobs = stale;
     if !change.lost.is_empty() || !change.added.is_empty() {
         watch.apply(change);
         jobs.retain(|k| watch.contains(*k));
@@ -651,4 +653,27 @@ fn old_block<T: Listed>(blocks: &[PairBlock<T>], key: (u32, u32)) -> Option<&Pai
         .binary_search_by_key(&key, |b| b.key)
         .ok()
         .map(|k| &blocks[k])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn turn_chord_is_the_largest_displacement_of_a_unit_point() {
+        let axis = nalgebra::Unit::new_normalize(Vec3::new(0.3, -1.0, 0.5));
+        let q0 = UnitQuaternion::from_euler_angles(0.4, -0.2, 1.1);
+        for theta in [1e-6, 0.01, 0.5, 2.0, 3.1] {
+            let q1 = q0 * UnitQuaternion::from_axis_angle(&axis, theta);
+            let chord = turn_chord(&q0, &q1);
+            // the point of unit distance perpendicular to the axis, in the body frame
+            let p = axis.cross(&Vec3::x()).normalize();
+            let moved = (q1 * p - q0 * p).norm();
+            assert!((chord - moved).abs() < 1e-12, "theta {theta}: {chord} vs {moved}");
+            assert!(chord <= theta + 1e-15 && (chord - 2.0 * (theta / 2.0).sin()).abs() < 1e-12);
+            // the same turn written with the other sign of the quaternion
+            let neg = UnitQuaternion::new_unchecked(-q1.into_inner());
+            assert!((turn_chord(&q0, &neg) - chord).abs() < 1e-12);
+        }
+    }
 }

@@ -220,6 +220,11 @@ pub struct World {
     wall_sync: Vec<WallPose>,
     /// Current wall poses.
     pub wall_pose: Vec<WallPose>,
+    /// Each wall's accumulated path: a bound of how far any of its points near the seeds has
+    /// moved since the start (zero for a wall that never moves).
+    pub(crate) wall_path: Vec<f64>,
+    /// Wall poses when their paths were last advanced.
+    wall_last: Vec<WallPose>,
     /// Force the seeds exert on each wall in the last step (N).
     pub wall_force: Vec<Vec3>,
     /// Torque the seeds exert on each wall about its current pivot in the last step (N m).
@@ -318,6 +323,8 @@ impl World {
             wall_ref: vec![],
             wall_sync: vec![],
             wall_pose: vec![],
+            wall_path: vec![],
+            wall_last: vec![],
             wall_force: vec![],
             wall_torque: vec![],
             rapier: RapierParts {
@@ -515,6 +522,8 @@ impl World {
         self.wall_ref.push(p);
         self.wall_sync.push(p);
         self.wall_pose.push(p);
+        self.wall_path.push(0.0);
+        self.wall_last.push(p);
         self.wall_force.push(Vec3::zeros());
         self.wall_torque.push(Vec3::zeros());
         self.lists_valid = false;
