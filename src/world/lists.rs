@@ -350,7 +350,7 @@ impl World {
             .hot
             .par_iter_mut()
             .zip(watch.cold.par_iter())
-            .with_min_len(64)
+            .with_min_len(RECORDS_PER_TASK)
             .filter_map(|(h, w)| (full || self.seed_block_stale(h, w)).then_some(h.key))
             .collect();
         let mut blocks = take(&mut self.pairs);
@@ -562,6 +562,10 @@ impl World {
         !r.events.is_empty() || had_removed
     }
 }
+
+/// Records one parallel task of the staleness check tests: the stale keys of each task are
+/// collected into a list of their own, so tasks are kept few.
+const RECORDS_PER_TASK: usize = 1024;
 
 /// The collider pair (lower index first) of a broad-phase pair event.
 fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
