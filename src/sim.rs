@@ -145,7 +145,6 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         rolling: world.options.rolling,
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
-        rebase_at: REBASE_SKINS * world.skin,
     };
     let seeds = each_block(&mut world.pairs, |blk| seed_block(&ctx, blk));
     let walls = each_block(&mut world.wall_pairs, |blk| wall_block(&ctx, blk));
@@ -170,10 +169,12 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     Ok(stats)
 }
 
-/// A seed block's gaps are re-measured once the bodies have moved this many skins relative to
-/// each other since they were measured: the near prefix then holds only the pairs that touch
-/// or nearly do, and a block of seeds resting together is scanned in a few pairs.
-const REBASE_SKINS: f64 = 0.25;
+/// A seed block's gaps are re-measured at the current pose once its near prefix held more than
+/// this many pairs that did not touch: the prefix then shrinks to the pairs that touch, and one
+/// measure of every pair of the block is repaid by the reads it saves in the steps after.
+/// Measured on the LIGGGHTS scene: 0, 1, 2, 4 and 8 within the run-to-run noise, and about
+/// 1.08x faster than re-measuring after a quarter skin of relative motion.
+const REBASE_WASTE: u32 = 2;
 
 /// Blocks one parallel task evaluates in order.
 const BLOCKS_PER_TASK: usize = 16;
@@ -315,8 +316,6 @@ struct Ctx<'a> {
     rolling: RollingOptions,
     dt: f64,
     frac: f64,
-    /// Relative motion since a seed block's build beyond which its gaps are re-measured (m).
-    rebase_at: f64,
 }
 
 /// Add one contact's output to a block total.
@@ -352,11 +351,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
     let coeffs = &c.coeffs[blk.coeff as usize];
     let m_eff = reduced(a.mass, b.mass);
     // only the pairs whose build gap the relative motion since the build may have closed
-    let mut moved = blk.since.moved(&now, b.rho);
-    if moved > c.rebase_at {
-        rebase(blk, c, now, paths);
-        moved = 0.0;
-    }
+    let moved = blk.since.moved(&now, b.rho);
     for p in blk.to_test(moved) {
         let (ra, rb) = (c.radii[p.sa as usize], c.radii[p.sb as usize]);
         let (ca, cb) = (c.centers[p.sa as usize], c.centers[p.sb as usize]);
@@ -396,6 +391,9 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         if delta > c.frac * ra.min(rb) && t.worst.is_none() {
             t.worst = Some((key.0, delta, ra.min(rb)));
         }
+    }
+    if blk.tested > t.contacts + REBASE_WASTE {
+        rebase(blk, c, now, paths);
     }
     t
 }

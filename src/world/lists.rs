@@ -323,15 +323,28 @@ impl World {
         (seeds, walls)
     }
 
-    /// Whether the block of seed pair `w` may now miss a sphere pair within the skin; when the
-    /// exact test passes, the cheap test's baseline moves to now.
-    fn seed_block_stale(&self, h: &mut Hot, w: &Pose) -> bool {
+    /// The keys of the seed blocks among `hot` (with their poses `cold`) that may now miss a
+    /// sphere pair within the skin (all of them when `full`). A plain loop: the cheap test reads
+    /// 16 bytes of a record and two paths, and most records pass it.
+    fn stale_seed_blocks(&self, hot: &mut [Hot], cold: &[Pose], full: bool) -> Vec<Key> {
+        let path = &self.bodies.path;
+        let mut stale = Vec::new();
+        for (h, w) in hot.iter_mut().zip(cold) {
+            let paths = path[h.key.0 as usize] + path[h.key.1 as usize];
+            if full || (paths > h.limit && self.seed_block_stale(h, w, paths)) {
+                stale.push(h.key);
+            }
+        }
+        stale
+    }
+
+    /// Whether the block of seed pair `w`, whose seeds' paths have grown past the cheap test's
+    /// limit to `path`, may now miss a sphere pair within the skin; when the exact test passes,
+    /// the cheap test's baseline moves to now.
+    #[inline(never)]
+    fn seed_block_stale(&self, h: &mut Hot, w: &Pose, path: f64) -> bool {
         let (a, b) = (h.key.0 as usize, h.key.1 as usize);
         let bd = &self.bodies;
-        let path = bd.path[a] + bd.path[b];
-        if path <= h.limit {
-            return false;
-        }
         let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
         let moved = w.at.moved(&bd.relative_pose(a, b), rho);
         if moved > w.budget {
@@ -346,12 +359,9 @@ impl World {
     fn refresh_seed_blocks(&mut self, full: bool, change: &KeyChange) -> bool {
         use rayon::prelude::*;
         let mut watch = take(&mut self.watch);
-        let stale: Vec<Key> = watch
-            .hot
-            .par_iter_mut()
-            .zip(watch.cold.par_iter())
-            .with_min_len(RECORDS_PER_TASK)
-            .filter_map(|(h, w)| (full || self.seed_block_stale(h, w)).then_some(h.key))
+        let stale: Vec<Key> = (watch.hot.par_chunks_mut(RECORDS_PER_TASK))
+            .zip(watch.cold.par_chunks(RECORDS_PER_TASK))
+            .flat_map_iter(|(hot, cold)| self.stale_seed_blocks(hot, cold, full))
             .collect();
         let mut blocks = take(&mut self.pairs);
         let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
