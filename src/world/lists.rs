@@ -638,10 +638,10 @@ where
 /// became empty are removed and new ones inserted. Returns whether the list changed shape.
 fn apply_in_place<T: Listed>(
     blocks: &mut Vec<PairBlock<T>>,
-    mut rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
+    rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
 ) -> bool {
     let (mut added, mut removed) = (Vec::new(), Vec::new());
-    rebuilt.sort_unstable_by_key(|r| r.0);
+    // in any order: a block is a few hundred bytes, and sorting them cost more than the rest
     for (key, blk) in rebuilt {
         match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
             (Ok(p), Some(b)) => blocks[p] = b,
@@ -653,6 +653,8 @@ fn apply_in_place<T: Listed>(
     if added.is_empty() && removed.is_empty() {
         return false;
     }
+    added.sort_unstable_by_key(|b| b.key);
+    removed.sort_unstable();
     let kept: Vec<_> = std::mem::take(blocks)
         .into_iter()
         .filter(|b| removed.binary_search(&b.key).is_err())
