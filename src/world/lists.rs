@@ -592,8 +592,10 @@ pub(crate) fn turn_chord(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>) -> 
 }
 
 /// Bring one kind of blocks up to date: the blocks of the `stale` keys are rebuilt, lost keys
-/// dropped and added ones built (`change`). `build(key, old block)` searches one pair. Returns
-/// whether the list changed shape and how many blocks were built.
+/// dropped and added ones built (`change`). `build(key, old block)` searches one pair. A pair
+/// that has a block is rebuilt in its place (blocks in parallel, none moved); the others are
+/// built aside and merged in. Returns whether the list changed shape and how many blocks were
+/// built.
 fn refresh_blocks<T, F>(
     watch: &mut Records,
     blocks: &mut Vec<PairBlock<T>>,
@@ -617,39 +619,52 @@ where
     if jobs.is_empty() && change.lost.is_empty() {
         return (false, 0);
     }
-    let old: &[PairBlock<T>] = blocks;
-    let built: Vec<_> = jobs
-        .par_iter()
-        .with_min_len(min_len)
-        .map(|&k| build(k, old_block(old, k)))
-        .collect();
-    // most candidates that come and go are far pairs without a block: the blocks then keep
-    // their places, and only the records change
-    let mut rebuilt = Vec::with_capacity(jobs.len() + change.lost.len());
-    for (w, blk) in built {
-        watch.set(w);
-        rebuilt.push((w.key, blk));
-    }
-    rebuilt.extend(change.lost.iter().map(|&k| (k, None)));
-    (apply_in_place(blocks, rebuilt), jobs.len())
-}
-
-/// Apply rebuilt blocks of unchanged keys: in place where a block stays non-empty; blocks that
-/// became empty are removed and new ones inserted. Returns whether the list changed shape.
-fn apply_in_place<T: Listed>(
-    blocks: &mut Vec<PairBlock<T>>,
-    rebuilt: Vec<((u32, u32), Option<PairBlock<T>>)>,
-) -> bool {
-    let (mut added, mut removed) = (Vec::new(), Vec::new());
-    // in any order: a block is a few hundred bytes, and sorting them cost more than the rest
-    for (key, blk) in rebuilt {
-        match (blocks.binary_search_by_key(&key, |b| b.key), blk) {
-            (Ok(p), Some(b)) => blocks[p] = b,
-            (Ok(_), None) => removed.push(key),
-            (Err(_), Some(b)) => added.push(b),
-            (Err(_), None) => {}
+    let mut here = vec![false; blocks.len()];
+    let mut aside = Vec::new();
+    for &k in &jobs {
+        match blocks.binary_search_by_key(&k, |b| b.key) {
+            Ok(p) => here[p] = true,
+            Err(_) => aside.push(k),
         }
     }
+    // (record, whether the block is still non-empty) of each block rebuilt in place
+    let in_place: Vec<(Watch, bool)> = (blocks.par_iter_mut().zip(here.par_iter()))
+        .with_min_len(BLOCKS_PER_REBUILD_TASK)
+        .filter(|(_, h)| **h)
+        .map(|(blk, _)| {
+            let (w, new) = build(blk.key, Some(&*blk));
+            (w, new.map(|b| *blk = b).is_some())
+        })
+        .collect();
+    let built_aside: Vec<_> = (aside.par_iter().with_min_len(min_len))
+        .map(|&k| build(k, None))
+        .collect();
+    let mut removed = change.lost.clone();
+    for (w, kept) in in_place {
+        watch.set(w);
+        if !kept {
+            removed.push(w.key);
+        }
+    }
+    let mut added = Vec::new();
+    for (w, blk) in built_aside {
+        watch.set(w);
+        added.extend(blk);
+    }
+    (reshape(blocks, added, removed), jobs.len())
+}
+
+/// Blocks one parallel task of the in-place rebuild passes over (most are not rebuilt).
+const BLOCKS_PER_REBUILD_TASK: usize = 256;
+
+/// Remove the blocks of the `removed` keys and merge in the `added` blocks (keys not present).
+/// Returns whether the list changed shape.
+fn reshape<T: Listed>(
+    blocks: &mut Vec<PairBlock<T>>,
+    mut added: Vec<PairBlock<T>>,
+    mut removed: Vec<Key>,
+) -> bool {
+    removed.retain(|k| blocks.binary_search_by_key(k, |b| b.key).is_ok());
     if added.is_empty() && removed.is_empty() {
         return false;
     }
@@ -661,14 +676,6 @@ fn apply_in_place<T: Listed>(
         .collect();
     *blocks = merge_by_key(kept, added, |b| b.key);
     true
-}
-
-/// The block of `key` in the sorted `blocks`, if any.
-fn old_block<T: Listed>(blocks: &[PairBlock<T>], key: (u32, u32)) -> Option<&PairBlock<T>> {
-    blocks
-        .binary_search_by_key(&key, |b| b.key)
-        .ok()
-        .map(|k| &blocks[k])
 }
 
 #[cfg(test)]
