@@ -319,6 +319,8 @@ fn cmd_run(o: &Opts) -> Result<()> {
     let n_total = (t_end / dt).round() as u64;
     let fc = cfg.factory_config();
     let mut factories = [Factory::new(fc, st, cfg.seed)?];
+    // the step loop alone, as LIGGGHTS's "Loop time" (which leaves out its setup too)
+    let loop_start = Instant::now();
     let mut bed = json!(null);
     let mut ke_at_lift = f64::NAN;
     let mut wall_fill = 0.0;
@@ -356,6 +358,7 @@ fn cmd_run(o: &Opts) -> Result<()> {
         }
     }
     let wall = start.elapsed().as_secs_f64();
+    let loop_time = loop_start.elapsed().as_secs_f64();
     let sph = pile_spheres(&w);
     if let Some(d) = &out {
         write_spheres(&d.join("final.csv"), &sph)?;
@@ -377,8 +380,9 @@ fn cmd_run(o: &Opts) -> Result<()> {
             "lift_step": n_lift,
             "sim_time_s": w.time,
             "wall_time_s": wall,
+            "loop_time_s": loop_time,
             "wall_fill_s": wall_fill,
-            "sphere_steps_per_s": spheres_total as f64 * w.steps as f64 / wall,
+            "sphere_steps_per_s": spheres_total as f64 * w.steps as f64 / loop_time,
             "ke_per_seed_at_lift_j": ke_at_lift,
             "bed": bed,
             "final": m,

@@ -327,7 +327,8 @@ def main():
             lig.append(r)
         for rep in range(a.first_replicate, a.first_replicate + (0 if a.skip_ours else a.ours_replicates)):
             r = run_ours(clump, dt, sched, a, rep, os.path.join(a.out, f"ours-{n}-{a.attractive}-{rep}"))
-            print(f"  clumpdem rep {rep}: {r['wall_time_s']:.1f} s, bed {r['bed']['bed_height_centroid_m']*1e3:.1f} mm, "
+            print(f"  clumpdem rep {rep}: {r['loop_time_s']:.1f} s (setup included: "
+                  f"{r['wall_time_s']:.1f} s), bed {r['bed']['bed_height_centroid_m']*1e3:.1f} mm, "
                   f"angle {r['final'].get('angle_deg', float('nan')):.2f} deg", flush=True)
             ours.append(r)
         res = dict(clump=clump, dt=dt, schedule=sched, liggghts=lig, ours=ours)
