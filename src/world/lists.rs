@@ -657,26 +657,37 @@ where
 /// Blocks one parallel task of the in-place rebuild passes over (most are not rebuilt).
 const BLOCKS_PER_REBUILD_TASK: usize = 256;
 
-/// Remove the blocks of the `removed` keys and merge in the `added` blocks (keys not present).
-/// Returns whether the list changed shape.
+/// Remove the blocks of the `removed` keys and merge in the `added` blocks (keys not present),
+/// in place: a shape change usually removes or adds a block or two, and a fresh list would
+/// move all 1,700 blocks of a few hundred bytes twice, on the main thread. Returns whether the
+/// list changed shape.
 fn reshape<T: Listed>(
     blocks: &mut Vec<PairBlock<T>>,
     mut added: Vec<PairBlock<T>>,
     mut removed: Vec<Key>,
 ) -> bool {
-    removed.retain(|k| blocks.binary_search_by_key(k, |b| b.key).is_ok());
-    if added.is_empty() && removed.is_empty() {
-        return false;
+    removed.sort_unstable();
+    let before = blocks.len();
+    if !removed.is_empty() {
+        blocks.retain(|b| removed.binary_search(&b.key).is_err());
+    }
+    if added.is_empty() {
+        return blocks.len() != before;
     }
     added.sort_unstable_by_key(|b| b.key);
-    removed.sort_unstable();
-    let kept: Vec<_> = std::mem::take(blocks)
-        .into_iter()
-        .filter(|b| removed.binary_search(&b.key).is_err())
-        .collect();
-    *blocks = merge_by_key(kept, added, |b| b.key);
+    if added.len() <= INSERTS_IN_PLACE {
+        for b in added {
+            let at = blocks.partition_point(|x| x.key < b.key);
+            blocks.insert(at, b);
+        }
+    } else {
+        *blocks = merge_by_key(std::mem::take(blocks), added, |b| b.key);
+    }
     true
 }
+
+/// Up to this many new blocks are inserted one by one; more are merged in one pass.
+const INSERTS_IN_PLACE: usize = 4;
 
 #[cfg(test)]
 mod tests {
