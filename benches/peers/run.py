@@ -5,7 +5,8 @@ Issue 7: the same scene (same clump spheres, mass and inertia, materials, Hertz-
 constant-directional-torque rolling friction `cdt`, the same time step and the same steps) run
 by both codes in one go; the physics is checked first (settled bed height in the cylinder before
 the lift, final angle of repose, both measured by OUR measurement `clumpdem::measure`), then the
-speed is quoted (wall time, steps, sphere-steps per second, ratio ours / LIGGGHTS).
+speed is quoted (loop time, steps, sphere-steps per second, ratio ours / LIGGGHTS). The host's
+speed drifts: for a ratio, run pairs back to back (`--first-replicate k`, one replicate each).
 
 What it does, for each clump size (`--spheres 11,20`):
   1. `examples/peer_scene clump` writes the peanut chain as `x,y,z,r` CSV and reports the mass and
@@ -13,9 +14,10 @@ What it does, for each clump size (`--spheres 11,20`):
   2. fills `in.repose.template` (LIGGGHTS input), writes the sphere template file and an STL of
      the open cylinder, runs LIGGGHTS on one rank, converts the bed and final dumps to sphere CSVs
      and measures them with `examples/peer_scene measure`.
-  3. runs our side (`examples/peer_scene run`, single-threaded: the engine has no intra-run
-     threads yet) with the same dt and schedule, one replicate after the other so that timings
-     are not shared between the 2 cores.
+  3. runs our side (`examples/peer_scene run`, on rayon's pool: both cores unless
+     RAYON_NUM_THREADS says otherwise) with the same dt and schedule, one replicate after the
+     other so that no two timed runs share the cores. Both sides are timed over the step loop
+     alone (LIGGGHTS's "Loop time", our `loop_time_s`).
   4. prints a table and writes `OUT/results.json`.
 
 Nothing is installed: if `liggghts` is missing the script prints the install command and exits 2.
