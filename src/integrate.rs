@@ -72,7 +72,8 @@ fn axis_flow(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: &Vec3, k: usiz
         return;
     }
     let (s, c) = half_sin_cos(angle);
-    let (i, j) = ((k + 1) % 3, (k + 2) % 3); // e_i x e_j = e_k
+    // the other two axes, with e_i x e_j = e_k
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
     // body momentum rotates the other way: pi <- R_k(-angle) pi
     let (cos, sin) = (c * c - s * s, 2.0 * s * c);
     let (pi_i, pi_j) = (pi[i], pi[j]);
@@ -139,7 +140,10 @@ mod tests {
         for angle in [0.0, 1e-9, -3e-5, 1.2e-3, -1.999e-3, 2.001e-3, 0.7, -2.5] {
             let (s, c) = half_sin_cos(angle);
             let (s0, c0) = (0.5 * angle).sin_cos();
-            assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {angle}");
+            assert!(
+                (s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(),
+                "sin {angle}"
+            );
             assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {angle}");
         }
     }
@@ -154,8 +158,14 @@ mod tests {
             axis_flow(&mut q, &mut pi, &inertia, k, 0.37);
             let angle = 0.37 * pi0[k] / inertia[k];
             let r = UnitQuaternion::from_axis_angle(&Vec3::ith_axis(k), angle);
-            assert!((q.into_inner() - (q0 * r).into_inner()).norm() < 1e-14, "axis {k}");
-            assert!((pi - r.inverse_transform_vector(&pi0)).norm() < 1e-14, "axis {k}");
+            assert!(
+                (q.into_inner() - (q0 * r).into_inner()).norm() < 1e-14,
+                "axis {k}"
+            );
+            assert!(
+                (pi - r.inverse_transform_vector(&pi0)).norm() < 1e-14,
+                "axis {k}"
+            );
         }
     }
 

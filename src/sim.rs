@@ -173,7 +173,7 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
 /// this many pairs that did not touch: the prefix then shrinks to the pairs that touch, and one
 /// measure of every pair of the block is repaid by the reads it saves in the steps after.
 /// Measured on the LIGGGHTS scene: 0, 1, 2, 4 and 8 within the run-to-run noise, and about
-/// 1.08x faster than re-measuring after a quarter skin of relative motion.
+/// 1.09x faster than re-measuring after a quarter skin of relative motion (one core).
 const REBASE_WASTE: u32 = 2;
 
 /// Blocks one parallel task evaluates in order.
@@ -475,7 +475,12 @@ fn gather(world: &mut World) {
     let b = &mut world.bodies;
     let (pairs, wall_pairs) = (&world.pairs, &world.wall_pairs);
     let (incidence, wall_incidence) = (&world.incidence, &world.wall_incidence);
-    (&mut b.force, &mut b.torque, &mut b.rolling, &mut b.rolling_budget)
+    (
+        &mut b.force,
+        &mut b.torque,
+        &mut b.rolling,
+        &mut b.rolling_budget,
+    )
         .into_par_iter()
         .enumerate()
         .with_min_len(BODIES_PER_TASK)
@@ -520,7 +525,9 @@ fn check_finite(world: &World) -> Result<()> {
     let b = &world.bodies;
     // x * 0 is 0 for a finite x and NaN otherwise: one sum tells whether every body is finite
     let zero = |v: &Vec3| (v * 0.0).sum();
-    let flags = world.alive_seeds().map(|i| zero(&b.pos[i]) + zero(&b.vel[i]) + zero(&b.ang_mom[i]));
+    let flags = world
+        .alive_seeds()
+        .map(|i| zero(&b.pos[i]) + zero(&b.vel[i]) + zero(&b.ang_mom[i]));
     if flags.sum::<f64>() == 0.0 {
         return Ok(());
     }

@@ -100,7 +100,11 @@ impl Records {
     /// What changes when the candidates become `keys` (sorted).
     fn change_to(&self, keys: &[Key]) -> KeyChange {
         KeyChange {
-            added: keys.iter().copied().filter(|k| !self.contains(*k)).collect(),
+            added: keys
+                .iter()
+                .copied()
+                .filter(|k| !self.contains(*k))
+                .collect(),
             lost: (self.hot.iter().map(|h| h.key))
                 .filter(|k| keys.binary_search(k).is_err())
                 .collect(),
@@ -122,7 +126,10 @@ impl Records {
         for &key in &change.added {
             let w = Watch::placeholder(key);
             self.slot.insert(key, self.hot.len() as u32);
-            self.hot.push(Hot { key, limit: w.limit });
+            self.hot.push(Hot {
+                key,
+                limit: w.limit,
+            });
             self.cold.push(Pose {
                 at: w.at,
                 budget: w.budget,
@@ -229,7 +236,10 @@ impl World {
         // are added or removed (every seed is a candidate of every plane and cylinder wall)
         let (seed_change, wall_change) = if full || added || removed {
             let (seeds, walls) = self.candidate_keys();
-            (self.watch.change_to(&seeds), self.wall_watch.change_to(&walls))
+            (
+                self.watch.change_to(&seeds),
+                self.wall_watch.change_to(&walls),
+            )
         } else if events {
             self.event_changes()
         } else {
@@ -427,7 +437,10 @@ impl World {
             })
             .collect();
         let paths = bd.path[ia] + bd.path[ib];
-        (watch, Some(PairBlock::new((a, b), coeff, pairs, at, paths, old)))
+        (
+            watch,
+            Some(PairBlock::new((a, b), coeff, pairs, at, paths, old)),
+        )
     }
 
     /// The block of wall `w` and seed `i` and its record.
@@ -580,7 +593,10 @@ const RECORDS_PER_TASK: usize = 1024;
 /// The collider pair (lower index first) of a broad-phase pair event.
 fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
     let (BroadPhasePairEvent::AddPair(p) | BroadPhasePairEvent::DeletePair(p)) = e;
-    let (a, b) = (p.collider1.into_raw_parts().0, p.collider2.into_raw_parts().0);
+    let (a, b) = (
+        p.collider1.into_raw_parts().0,
+        p.collider2.into_raw_parts().0,
+    );
     (a.min(b), a.max(b))
 }
 
@@ -703,7 +719,10 @@ mod tests {
             // the point of unit distance perpendicular to the axis, in the body frame
             let p = axis.cross(&Vec3::x()).normalize();
             let moved = (q1 * p - q0 * p).norm();
-            assert!((chord - moved).abs() < 1e-12, "theta {theta}: {chord} vs {moved}");
+            assert!(
+                (chord - moved).abs() < 1e-12,
+                "theta {theta}: {chord} vs {moved}"
+            );
             assert!(chord <= theta + 1e-15 && (chord - 2.0 * (theta / 2.0).sin()).abs() < 1e-12);
             // the same turn written with the other sign of the quaternion
             let neg = UnitQuaternion::new_unchecked(-q1.into_inner());
