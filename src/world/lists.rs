@@ -709,6 +709,40 @@ const INSERTS_IN_PLACE: usize = 4;
 mod tests {
     use super::*;
 
+    fn blocks_of(keys: &[Key]) -> Vec<PairBlock<SpherePair>> {
+        let block = |&k: &Key| PairBlock::new(k, 0, Vec::new(), BuiltPose::default(), 0.0, None);
+        keys.iter().map(block).collect()
+    }
+
+    fn keys_of(blocks: &[PairBlock<SpherePair>]) -> Vec<Key> {
+        blocks.iter().map(|b| b.key).collect()
+    }
+
+    #[test]
+    fn reshape_keeps_blocks_sorted_by_inserting_few_and_merging_many() {
+        let start = [(0, 1), (0, 4), (2, 3), (5, 6)];
+        // two new blocks are inserted one by one; a lost key without a block is ignored
+        let mut blocks = blocks_of(&start);
+        let changed = reshape(
+            &mut blocks,
+            blocks_of(&[(3, 4), (0, 2)]),
+            vec![(2, 3), (7, 8)],
+        );
+        assert!(changed);
+        assert_eq!(keys_of(&blocks), [(0, 1), (0, 2), (0, 4), (3, 4), (5, 6)]);
+        // more than INSERTS_IN_PLACE are merged in one pass, to the same order
+        let many = [(0, 0), (0, 3), (1, 2), (4, 5), (6, 7), (8, 9)];
+        let mut blocks = blocks_of(&start);
+        assert!(reshape(&mut blocks, blocks_of(&many), Vec::new()));
+        let mut all: Vec<Key> = start.iter().chain(&many).copied().collect();
+        all.sort_unstable();
+        assert_eq!(keys_of(&blocks), all);
+        // nothing to add and nothing present to remove: no change of shape
+        let mut blocks = blocks_of(&start);
+        assert!(!reshape(&mut blocks, Vec::new(), vec![(9, 9)]));
+        assert_eq!(keys_of(&blocks), start);
+    }
+
     #[test]
     fn turn_chord_is_the_largest_displacement_of_a_unit_point() {
         let axis = nalgebra::Unit::new_normalize(Vec3::new(0.3, -1.0, 0.5));
