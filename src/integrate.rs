@@ -51,23 +51,11 @@ pub fn kick_with_rolling(
     }
 }
 
-/// Drift: x += v dt, and the free rigid rotation over dt from world angular momentum `ang_mom`.
-pub fn drift(
-    pos: &mut Vec3,
-    q: &mut UnitQuaternion<f64>,
-    vel: &Vec3,
-    ang_mom: &Vec3,
-    inertia: &Vec3,
-    dt: f64,
-) {
-    *pos += vel * dt;
-    free_rotation(q, ang_mom, inertia, dt);
-}
-
-/// Exact rotation about body axis `k` by the angle h pi_k / I_k (one DLM sub-flow); updates the
-/// body-frame momentum `pi` and the orientation `q`, written out for a turn about a body axis.
-fn axis_flow(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: &Vec3, k: usize, h: f64) {
-    let angle = h * pi[k] / inertia[k];
+/// Exact rotation about body axis `k` by the angle h pi_k / I_k (one DLM sub-flow), given
+/// `inv_inertia` = 1 / I; updates the body-frame momentum `pi` and the orientation `q`, written
+/// out for a turn about a body axis.
+fn axis_flow(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inv_inertia: &Vec3, k: usize, h: f64) {
+    let angle = h * pi[k] * inv_inertia[k];
     if angle == 0.0 {
         return;
     }
@@ -91,28 +79,82 @@ fn axis_flow(q: &mut UnitQuaternion<f64>, pi: &mut Vec3, inertia: &Vec3, k: usiz
 
 /// sin and cos of half `angle`: for the small turns of one step, by their Taylor series to
 /// round-off (the first omitted terms, x^7/5040 and x^8/40320, are below 1e-22 of the result
-/// for |x| < 1e-3), otherwise by the library.
+/// for |x| < 1e-3), otherwise by the library. The coefficients are multiplied, not divided:
+/// five divisions in a chain per sub-flow were most of the drift's time.
 fn half_sin_cos(angle: f64) -> (f64, f64) {
     let x = 0.5 * angle;
     if x.abs() >= 1e-3 {
         return x.sin_cos();
     }
     let x2 = x * x;
-    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
-    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    let sin = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
+    let cos = 1.0 - x2 * 0.5 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
     (sin, cos)
 }
 
 /// The DLM splitting of the free rigid body over `dt` (world momentum unchanged).
 pub fn free_rotation(q: &mut UnitQuaternion<f64>, ang_mom: &Vec3, inertia: &Vec3, dt: f64) {
-    let mut pi = q.inverse_transform_vector(ang_mom);
-    axis_flow(q, &mut pi, inertia, 0, 0.5 * dt);
-    axis_flow(q, &mut pi, inertia, 1, 0.5 * dt);
-    axis_flow(q, &mut pi, inertia, 2, dt);
-    axis_flow(q, &mut pi, inertia, 1, 0.5 * dt);
-    axis_flow(q, &mut pi, inertia, 0, 0.5 * dt);
-    q.renormalize_fast();
+    let mut lane = [*q];
+    free_rotations(&mut lane, &[*ang_mom], &[*inertia], dt);
+    *q = lane[0];
 }
+
+/// `free_rotation` of `N` bodies at once, sub-flow by sub-flow: the five sub-flows of one body
+/// are a chain of dependent operations, and interleaving the bodies' chains lets the processor
+/// overlap them. Each body gets exactly the operations of `free_rotation`.
+pub fn free_rotations<const N: usize>(
+    q: &mut [UnitQuaternion<f64>; N],
+    ang_mom: &[Vec3; N],
+    inertia: &[Vec3; N],
+    dt: f64,
+) {
+    let mut pi: [Vec3; N] = std::array::from_fn(|j| q[j].inverse_transform_vector(&ang_mom[j]));
+    let inv: [Vec3; N] = std::array::from_fn(|j| inertia[j].map(|i| 1.0 / i));
+    for (k, h) in [
+        (0, 0.5 * dt),
+        (1, 0.5 * dt),
+        (2, dt),
+        (1, 0.5 * dt),
+        (0, 0.5 * dt),
+    ] {
+        for j in 0..N {
+            axis_flow(&mut q[j], &mut pi[j], &inv[j], k, h);
+        }
+    }
+    for qj in q.iter_mut() {
+        qj.renormalize_fast();
+    }
+}
+
+/// `free_rotation` of the bodies of `q` for which `active(j)` holds, `LANES` at a time when
+/// there are as many (`free_rotations`), else one by one.
+pub fn free_rotation_lanes(
+    q: &mut [UnitQuaternion<f64>],
+    ang_mom: &[Vec3],
+    inertia: &[Vec3],
+    dt: f64,
+    active: impl Fn(usize) -> bool,
+) {
+    let lanes = (
+        <&mut [_; LANES]>::try_from(&mut *q),
+        <&[_; LANES]>::try_from(ang_mom),
+        <&[_; LANES]>::try_from(inertia),
+    );
+    if let (Ok(q), Ok(l), Ok(i)) = lanes {
+        let mut turned = *q;
+        free_rotations(&mut turned, l, i, dt);
+        for j in (0..LANES).filter(|j| active(*j)) {
+            q[j] = turned[j];
+        }
+        return;
+    }
+    for j in (0..q.len()).filter(|j| active(*j)) {
+        free_rotation(&mut q[j], &ang_mom[j], &inertia[j], dt);
+    }
+}
+
+/// Bodies whose free rotations `free_rotation_lanes` interleaves.
+pub const LANES: usize = 4;
 
 /// World angular velocity w = R I^-1 R^T L.
 pub fn angular_velocity(rot: &Matrix3<f64>, inertia: &Vec3, ang_mom: &Vec3) -> Vec3 {
@@ -155,7 +197,7 @@ mod tests {
             let mut q = UnitQuaternion::from_euler_angles(0.3, -0.7, 1.2);
             let mut pi = Vec3::new(0.4, -1.3, 0.8);
             let (q0, pi0) = (q, pi);
-            axis_flow(&mut q, &mut pi, &inertia, k, 0.37);
+            axis_flow(&mut q, &mut pi, &inertia.map(|i| 1.0 / i), k, 0.37);
             let angle = 0.37 * pi0[k] / inertia[k];
             let r = UnitQuaternion::from_axis_angle(&Vec3::ith_axis(k), angle);
             assert!(
@@ -167,6 +209,35 @@ mod tests {
                 "axis {k}"
             );
         }
+    }
+
+    #[test]
+    fn interleaved_rotations_are_bitwise_the_single_ones_and_skip_inactive_bodies() {
+        let q: Vec<_> = (0..5)
+            .map(|k| UnitQuaternion::from_euler_angles(0.3 * k as f64, -0.7, 1.2 + 0.1 * k as f64))
+            .collect();
+        let l: Vec<_> = (0..5)
+            .map(|k| Vec3::new(0.4 - 0.1 * k as f64, -1.3, 0.8 * k as f64))
+            .collect();
+        let inertia: Vec<_> = (0..5)
+            .map(|k| Vec3::new(1.0, 2.0 + 0.5 * k as f64, 3.5))
+            .collect();
+        let one_by_one = |j: usize| {
+            let mut qj = q[j];
+            free_rotation(&mut qj, &l[j], &inertia[j], 1e-3);
+            qj
+        };
+        // a full run of LANES, body 2 inactive; then a short run (one by one)
+        let mut run = q[..LANES].to_vec();
+        free_rotation_lanes(&mut run, &l[..LANES], &inertia[..LANES], 1e-3, |j| j != 2);
+        for j in 0..LANES {
+            let want = if j == 2 { q[j] } else { one_by_one(j) };
+            assert_eq!(run[j], want, "lane {j}");
+        }
+        let mut tail = q[LANES..].to_vec();
+        free_rotation_lanes(&mut tail, &l[LANES..], &inertia[LANES..], 1e-3, |_| true);
+        assert_eq!(tail[0], one_by_one(LANES));
+        assert_ne!(tail[0], q[LANES], "the body turned");
     }
 
     #[test]

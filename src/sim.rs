@@ -59,26 +59,81 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
     Ok(stats)
 }
 
-/// Half kick with the previous forces, then drift (bodies in parallel: each is independent).
+/// Half kick with the previous forces, then drift (x += v dt, and the free rigid rotation over
+/// dt), in one pass over runs of `integrate::LANES` bodies (runs in parallel: each body is
+/// independent). The angular velocity is formed once, after the drift.
 fn first_half(world: &mut World) {
+    use integrate::LANES;
     use rayon::prelude::*;
-    half_kick(world);
-    let dt = world.dt;
+    let (dt, g) = (world.dt, world.gravity);
     let b = &mut world.bodies;
-    let (vel, ang_mom, inertia) = (&b.vel, &b.ang_mom, &b.inertia);
-    let (alive, asleep) = (&b.alive, &b.asleep);
-    (&mut b.pos, &mut b.q, &mut b.rot, &mut b.omega)
+    let loads = Loads::of(&b.force, &b.torque, &b.rolling, &b.rolling_budget, &b.mass);
+    let (inertia, alive, asleep) = (&b.inertia, &b.alive, &b.asleep);
+    let placed = (b.pos.par_chunks_mut(LANES), b.q.par_chunks_mut(LANES));
+    let moving = (b.vel.par_chunks_mut(LANES), b.ang_mom.par_chunks_mut(LANES));
+    let derived = (b.rot.par_chunks_mut(LANES), b.omega.par_chunks_mut(LANES));
+    (placed, moving, derived)
         .into_par_iter()
         .enumerate()
-        .with_min_len(BODIES_PER_TASK)
-        .for_each(|(i, (pos, q, rot, omega))| {
-            if !alive[i] || asleep[i] {
-                return;
+        .with_min_len(BODIES_PER_TASK / LANES)
+        .for_each(|(run, ((pos, q), (vel, ang_mom), (rot, omega)))| {
+            let first = run * LANES;
+            let active = |j: usize| alive[first + j] && !asleep[first + j];
+            for j in (0..pos.len()).filter(|j| active(*j)) {
+                loads.kick(first + j, &mut vel[j], &mut ang_mom[j], &g, 0.5 * dt);
+                pos[j] += vel[j] * dt;
             }
-            integrate::drift(pos, q, &vel[i], &ang_mom[i], &inertia[i], dt);
-            *rot = q.to_rotation_matrix().into_inner();
-            *omega = integrate::angular_velocity(rot, &inertia[i], &ang_mom[i]);
+            let inertia = &inertia[first..first + pos.len()];
+            integrate::free_rotation_lanes(q, ang_mom, inertia, dt, active);
+            for j in (0..pos.len()).filter(|j| active(*j)) {
+                rot[j] = q[j].to_rotation_matrix().into_inner();
+                omega[j] = integrate::angular_velocity(&rot[j], &inertia[j], &ang_mom[j]);
+            }
         });
+}
+
+/// The bodies' accumulated forces and masses, as a half kick reads them.
+struct Loads<'a> {
+    force: &'a [Vec3],
+    torque: &'a [Vec3],
+    rolling: &'a [Vec3],
+    budget: &'a [f64],
+    mass: &'a [f64],
+}
+
+impl<'a> Loads<'a> {
+    /// The loads of the bodies' arrays.
+    fn of(
+        force: &'a [Vec3],
+        torque: &'a [Vec3],
+        rolling: &'a [Vec3],
+        budget: &'a [f64],
+        mass: &'a [f64],
+    ) -> Self {
+        Loads {
+            force,
+            torque,
+            rolling,
+            budget,
+            mass,
+        }
+    }
+
+    /// Body `i`'s half kick over `h` (`integrate::kick_with_rolling`).
+    #[inline]
+    fn kick(&self, i: usize, vel: &mut Vec3, ang_mom: &mut Vec3, g: &Vec3, h: f64) {
+        integrate::kick_with_rolling(
+            vel,
+            ang_mom,
+            &self.force[i],
+            &self.torque[i],
+            &self.rolling[i],
+            self.budget[i],
+            1.0 / self.mass[i],
+            g,
+            h,
+        );
+    }
 }
 
 /// Bodies one parallel task of the integrator updates.
@@ -96,9 +151,8 @@ fn half_kick(world: &mut World) {
     let h = 0.5 * world.dt;
     let g = world.gravity;
     let b = &mut world.bodies;
-    let (force, torque, rolling, budget) = (&b.force, &b.torque, &b.rolling, &b.rolling_budget);
-    let (mass, rot, inertia) = (&b.mass, &b.rot, &b.inertia);
-    let (alive, asleep) = (&b.alive, &b.asleep);
+    let loads = Loads::of(&b.force, &b.torque, &b.rolling, &b.rolling_budget, &b.mass);
+    let (rot, inertia, alive, asleep) = (&b.rot, &b.inertia, &b.alive, &b.asleep);
     (&mut b.vel, &mut b.ang_mom, &mut b.omega)
         .into_par_iter()
         .enumerate()
@@ -107,17 +161,7 @@ fn half_kick(world: &mut World) {
             if !alive[i] || asleep[i] {
                 return;
             }
-            integrate::kick_with_rolling(
-                vel,
-                ang_mom,
-                &force[i],
-                &torque[i],
-                &rolling[i],
-                budget[i],
-                1.0 / mass[i],
-                &g,
-                h,
-            );
+            loads.kick(i, vel, ang_mom, &g, h);
             *omega = integrate::angular_velocity(&rot[i], &inertia[i], ang_mom);
         });
 }
@@ -146,8 +190,8 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
     };
-    let seeds = each_block(&mut world.pairs, |blk| seed_block(&ctx, blk));
-    let walls = each_block(&mut world.wall_pairs, |blk| wall_block(&ctx, blk));
+    let seeds = each_block(&mut world.pairs, |blk, s| seed_block(&ctx, blk, s));
+    let walls = each_block(&mut world.wall_pairs, |blk, s| wall_block(&ctx, blk, s));
     world.snaps = snaps;
     gather(world);
     let stats = StepStats {
@@ -193,12 +237,15 @@ struct Summary {
 }
 
 impl Summary {
-    /// Add one block's total.
-    fn add(&mut self, t: &BlockTotal) {
-        self.contacts += t.contacts as usize;
-        self.max_overlap = self.max_overlap.max(t.max_overlap);
-        self.max_normal_force = self.max_normal_force.max(t.max_normal_force);
-        self.worst = self.worst.or(t.worst);
+    /// Count one touching pair of overlap `delta` and normal force `f_n`; `limit` is the deepest
+    /// overlap allowed it, and `body` the body named if it goes deeper (the first one counts).
+    #[inline]
+    fn touch(&mut self, delta: f64, f_n: f64, limit: f64, body: u32, radius: f64) {
+        self.max_overlap = self.max_overlap.max(delta);
+        self.max_normal_force = self.max_normal_force.max(f_n);
+        if delta > limit && self.worst.is_none() {
+            self.worst = Some((body, delta, radius));
+        }
     }
 
     /// This run followed by `later`.
@@ -211,10 +258,12 @@ impl Summary {
     }
 }
 
-/// Evaluate every block in parallel (`total = eval(block)`), summarising them as they go.
+/// Evaluate every block in parallel (`total = eval(block, summary)`), summarising them as they
+/// go. A total is written only when it changed: most blocks out of reach stay at zero, and a
+/// write would dirty their lines.
 fn each_block<T: Listed + Send>(
     blocks: &mut [PairBlock<T>],
-    eval: impl Fn(&mut PairBlock<T>) -> BlockTotal + Sync,
+    eval: impl Fn(&mut PairBlock<T>, &mut Summary) -> BlockTotal + Sync,
 ) -> Summary
 where
     T::Since: Send,
@@ -225,8 +274,11 @@ where
         .map(|chunk| {
             let mut s = Summary::default();
             each_prefetched(chunk, |blk| {
-                blk.total = eval(blk);
-                s.add(&blk.total);
+                let t = eval(blk, &mut s);
+                s.contacts += t.contacts as usize;
+                if blk.total != t {
+                    blk.total = t;
+                }
             });
             s
         })
@@ -319,7 +371,7 @@ struct Ctx<'a> {
 }
 
 /// Add one contact's output to a block total.
-fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
+fn add(t: &mut BlockTotal, out: &ContactOutput) {
     t.force += out.force;
     t.torque_a += out.torque_a;
     t.torque_b += out.torque_b;
@@ -328,14 +380,12 @@ fn add(t: &mut BlockTotal, out: &ContactOutput, delta: f64) {
     t.budget_a += out.rolling_limit_a;
     t.budget_b += out.rolling_limit_b;
     t.contacts += 1;
-    t.max_overlap = t.max_overlap.max(delta);
-    t.max_normal_force = t.max_normal_force.max(out.normal_force);
 }
 
 /// The sphere pairs of one body pair (a < b), summed. Only the near pairs (`PairBlock::near`)
 /// are tested, each in a's frame (one rotation of b's sphere centre); only touching pairs go on
 /// to the contact law.
-fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
+fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>, s: &mut Summary) -> BlockTotal {
     let key = blk.key;
     let (a, b) = (&c.snaps[key.0 as usize], &c.snaps[key.1 as usize]);
     if a.asleep && b.asleep {
@@ -363,7 +413,7 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
             continue;
         }
         let dist = dist2.sqrt();
-        let n = a.rot * (d_local / dist);
+        let n = a.rot * (d_local * (1.0 / dist));
         let delta = rsum - dist;
         let xa = a.pos + a.rot * ca;
         let cp = xa - n * (ra - 0.5 * delta);
@@ -387,10 +437,9 @@ fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>) -> BlockTotal {
         };
         let h = &mut p.history;
         let out = contact_force(coeffs, &c.rolling, &input, &mut h.shear, &mut h.roll);
-        add(&mut t, &out, delta);
-        if delta > c.frac * ra.min(rb) && t.worst.is_none() {
-            t.worst = Some((key.0, delta, ra.min(rb)));
-        }
+        add(&mut t, &out);
+        let r_min = ra.min(rb);
+        s.touch(delta, out.normal_force, c.frac * r_min, key.0, r_min);
     }
     if blk.tested > t.contacts + REBASE_WASTE {
         rebase(blk, c, now, paths);
@@ -410,7 +459,7 @@ fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose, paths: f64) 
 
 /// The sphere-wall pairs of one (wall, body) that may touch, summed; `torque_b` is the torque on
 /// the wall about its current pivot.
-fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
+fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>, s: &mut Summary) -> BlockTotal {
     let b = &c.snaps[blk.key.1 as usize];
     let wall = &c.walls[blk.key.0 as usize];
     let now = &c.walls_now[blk.key.0 as usize];
@@ -460,10 +509,8 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>) -> BlockTotal {
         // torque the law applies about a's centre beyond the force's lever
         out.torque_b = -((cp - now.pose.pivot_now()).cross(&out.force) + out.torque_a
             - arm_a.cross(&out.force));
-        add(&mut t, &out, delta);
-        if delta > c.frac * r && t.worst.is_none() {
-            t.worst = Some((key.1, delta, r));
-        }
+        add(&mut t, &out);
+        s.touch(delta, out.normal_force, c.frac * r, key.1, r);
     }
     t
 }

@@ -317,12 +317,6 @@ pub struct BlockTotal {
     pub budget_b: f64,
     /// Touching pairs.
     pub contacts: u32,
-    /// Largest overlap (m).
-    pub max_overlap: f64,
-    /// Largest normal force (N).
-    pub max_normal_force: f64,
-    /// First pair whose overlap exceeded the allowed fraction: (body, overlap, radius).
-    pub worst: Option<(u32, f64, f64)>,
 }
 
 /// For every body, the blocks it takes part in (ascending block index), CSR-encoded; entry

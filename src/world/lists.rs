@@ -166,13 +166,6 @@ impl World {
         self.lists_valid = true;
     }
 
-    /// Largest distance any sphere of body `i` may have moved since its last Rapier sync (m).
-    fn body_displacement(&self, i: usize) -> f64 {
-        let b = &self.bodies;
-        let t = &self.seed_types[b.seed_type[i] as usize];
-        (b.pos[i] - b.ref_pos[i]).norm() + turn_chord(&b.ref_q[i], &b.q[i]) * t.bounding_radius
-    }
-
     /// Largest distance any point of wall `w` may have moved since pose `from` (m).
     fn wall_displacement(&self, w: usize, from: &super::WallPose) -> f64 {
         let wall = &self.walls[w];
@@ -185,8 +178,10 @@ impl World {
     }
 
     /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement;
-    /// seeds in parallel) and to every wall's.
-    fn advance_paths(&mut self) {
+    /// seeds in parallel) and to every wall's, and tell which seeds the broad phase must see
+    /// again: every live one when `full`, those in `fresh`, and those that may have moved more
+    /// than the margin since their last sync. One pass over the seeds.
+    fn advance_paths(&mut self, full: bool, fresh: &[bool]) -> Vec<bool> {
         for w in 0..self.walls.len() {
             self.wall_path[w] += self.wall_displacement(w, &self.wall_last[w]);
             self.wall_last[w] = self.wall_pose[w];
@@ -194,12 +189,14 @@ impl World {
         use rayon::prelude::*;
         let b = &mut self.bodies;
         let (pos, q, alive, seed_type) = (&b.pos, &b.q, &b.alive, &b.seed_type);
-        let types = &self.seed_types;
-        (&mut b.path, &mut b.last_pos, &mut b.last_q)
+        let (ref_pos, ref_q) = (&b.ref_pos, &b.ref_q);
+        let (types, margin) = (&self.seed_types, self.margin);
+        let mut resync = vec![false; pos.len()];
+        (&mut b.path, &mut b.last_pos, &mut b.last_q, &mut resync)
             .into_par_iter()
             .enumerate()
             .with_min_len(64)
-            .for_each(|(i, (path, last_pos, last_q))| {
+            .for_each(|(i, (path, last_pos, last_q, resync))| {
                 if !alive[i] {
                     return;
                 }
@@ -207,23 +204,18 @@ impl World {
                 *path += (pos[i] - *last_pos).norm() + turn_chord(last_q, &q[i]) * rho;
                 *last_pos = pos[i];
                 *last_q = q[i];
+                // the largest distance any of its spheres may have moved since its last sync
+                let moved = (pos[i] - ref_pos[i]).norm() + turn_chord(&ref_q[i], &q[i]) * rho;
+                *resync = full || fresh[i] || moved > margin;
             });
+        resync
     }
 
     fn refresh(&mut self, full: bool) -> bool {
-        use rayon::prelude::*;
         let n = self.bodies.pos.len();
-        self.advance_paths();
         let mut fresh = std::mem::take(&mut self.fresh);
         fresh.resize(n, false);
-        let resync: Vec<bool> = (0..n)
-            .into_par_iter()
-            .with_min_len(64)
-            .map(|i| {
-                self.bodies.alive[i]
-                    && (full || fresh[i] || self.body_displacement(i) > self.margin)
-            })
-            .collect();
+        let resync = self.advance_paths(full, &fresh);
         let mesh_moved = (0..self.walls.len()).any(|w| {
             matches!(self.walls[w].shape, WallShape::Mesh(_))
                 && self.wall_displacement(w, &self.wall_sync[w]) > self.margin
