@@ -30,14 +30,11 @@ pub fn kick(
 /// (L = 0: the torque never reverses a rotation, and holds a body at rest like static
 /// friction); otherwise the Eq 10 torques act in full. Without the hold, Eq 10 has no torque at
 /// w = 0 and a body at rest on two contacts creeps at w ~ T dt / I.
-#[allow(clippy::too_many_arguments)]
+/// `load` is the body's (force, torque, rolling torque, rolling budget).
 pub fn kick_with_rolling(
     vel: &mut Vec3,
     ang_mom: &mut Vec3,
-    force: &Vec3,
-    torque: &Vec3,
-    rolling: &Vec3,
-    budget: f64,
+    (force, torque, rolling, budget): (&Vec3, &Vec3, &Vec3, f64),
     inv_mass: f64,
     gravity: &Vec3,
     h: f64,

@@ -52,8 +52,8 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
         f.update(world)?;
     }
     world.update_lists();
-    let stats = compute_forces(world)?;
-    second_half(world);
+    // the contact forces, and the second half kick with them
+    let stats = forces(world, Some(0.5 * dt))?;
     world.update_sleep();
     check_finite(world)?;
     Ok(stats)
@@ -67,8 +67,8 @@ fn first_half(world: &mut World) {
     use rayon::prelude::*;
     let (dt, g) = (world.dt, world.gravity);
     let b = &mut world.bodies;
-    let loads = Loads::of(&b.force, &b.torque, &b.rolling, &b.rolling_budget, &b.mass);
-    let (inertia, alive, asleep) = (&b.inertia, &b.alive, &b.asleep);
+    let (force, torque, rolling, budget) = (&b.force, &b.torque, &b.rolling, &b.rolling_budget);
+    let (mass, inertia, alive, asleep) = (&b.mass, &b.inertia, &b.alive, &b.asleep);
     let placed = (b.pos.par_chunks_mut(LANES), b.q.par_chunks_mut(LANES));
     let moving = (b.vel.par_chunks_mut(LANES), b.ang_mom.par_chunks_mut(LANES));
     let derived = (b.rot.par_chunks_mut(LANES), b.omega.par_chunks_mut(LANES));
@@ -80,7 +80,10 @@ fn first_half(world: &mut World) {
             let first = run * LANES;
             let active = |j: usize| alive[first + j] && !asleep[first + j];
             for j in (0..pos.len()).filter(|j| active(*j)) {
-                loads.kick(first + j, &mut vel[j], &mut ang_mom[j], &g, 0.5 * dt);
+                let i = first + j;
+                let (v, l) = (&mut vel[j], &mut ang_mom[j]);
+                let load = (&force[i], &torque[i], &rolling[i], budget[i]);
+                integrate::kick_with_rolling(v, l, load, 1.0 / mass[i], &g, 0.5 * dt);
                 pos[j] += vel[j] * dt;
             }
             let inertia = &inertia[first..first + pos.len()];
@@ -92,84 +95,19 @@ fn first_half(world: &mut World) {
         });
 }
 
-/// The bodies' accumulated forces and masses, as a half kick reads them.
-struct Loads<'a> {
-    force: &'a [Vec3],
-    torque: &'a [Vec3],
-    rolling: &'a [Vec3],
-    budget: &'a [f64],
-    mass: &'a [f64],
-}
-
-impl<'a> Loads<'a> {
-    /// The loads of the bodies' arrays.
-    fn of(
-        force: &'a [Vec3],
-        torque: &'a [Vec3],
-        rolling: &'a [Vec3],
-        budget: &'a [f64],
-        mass: &'a [f64],
-    ) -> Self {
-        Loads {
-            force,
-            torque,
-            rolling,
-            budget,
-            mass,
-        }
-    }
-
-    /// Body `i`'s half kick over `h` (`integrate::kick_with_rolling`).
-    #[inline]
-    fn kick(&self, i: usize, vel: &mut Vec3, ang_mom: &mut Vec3, g: &Vec3, h: f64) {
-        integrate::kick_with_rolling(
-            vel,
-            ang_mom,
-            &self.force[i],
-            &self.torque[i],
-            &self.rolling[i],
-            self.budget[i],
-            1.0 / self.mass[i],
-            g,
-            h,
-        );
-    }
-}
-
 /// Bodies one parallel task of the integrator updates.
 const BODIES_PER_TASK: usize = 64;
-
-/// Second half kick with the new forces.
-fn second_half(world: &mut World) {
-    half_kick(world);
-}
-
-/// Half a step of velocity and angular-momentum update from the accumulated forces (bodies in
-/// parallel).
-fn half_kick(world: &mut World) {
-    use rayon::prelude::*;
-    let h = 0.5 * world.dt;
-    let g = world.gravity;
-    let b = &mut world.bodies;
-    let loads = Loads::of(&b.force, &b.torque, &b.rolling, &b.rolling_budget, &b.mass);
-    let (rot, inertia, alive, asleep) = (&b.rot, &b.inertia, &b.alive, &b.asleep);
-    (&mut b.vel, &mut b.ang_mom, &mut b.omega)
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(BODIES_PER_TASK)
-        .for_each(|(i, (vel, ang_mom, omega))| {
-            if !alive[i] || asleep[i] {
-                return;
-            }
-            loads.kick(i, vel, ang_mom, &g, h);
-            *omega = integrate::angular_velocity(&rot[i], &inertia[i], ang_mom);
-        });
-}
 
 /// Apply every listed contact: blocks are evaluated in parallel (each summing its own pairs in
 /// order), then each body gathers its blocks in block order, so the result does not depend on
 /// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
+    forces(world, None)
+}
+
+/// `compute_forces`, and with `kick` = Some(h) each body's half kick over h with its new forces
+/// in the same pass as their gathering.
+fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
     let walls_now: Vec<WallState> = world
         .walls
         .iter()
@@ -193,7 +131,7 @@ pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     let seeds = each_block(&mut world.pairs, |blk, s| seed_block(&ctx, blk, s));
     let walls = each_block(&mut world.wall_pairs, |blk, s| wall_block(&ctx, blk, s));
     world.snaps = snaps;
-    gather(world);
+    gather(world, kick);
     let stats = StepStats {
         contacts: seeds.contacts,
         wall_contacts: walls.contacts,
@@ -516,22 +454,26 @@ fn wall_block(c: &Ctx, blk: &mut PairBlock<WallPair>, s: &mut Summary) -> BlockT
 }
 
 /// Sum the block totals into the bodies (each body in block order, bodies in parallel) and the
-/// walls.
-fn gather(world: &mut World) {
+/// walls; with `kick` = Some(h), give each moving body its half kick over h at once (forces
+/// and velocities are then read while in cache, in one parallel pass).
+fn gather(world: &mut World, kick: Option<f64>) {
     use rayon::prelude::*;
+    let g = world.gravity;
     let b = &mut world.bodies;
     let (pairs, wall_pairs) = (&world.pairs, &world.wall_pairs);
     let (incidence, wall_incidence) = (&world.incidence, &world.wall_incidence);
-    (
+    let (mass, rot, inertia, alive, asleep) = (&b.mass, &b.rot, &b.inertia, &b.alive, &b.asleep);
+    let loads = (
         &mut b.force,
         &mut b.torque,
         &mut b.rolling,
         &mut b.rolling_budget,
-    )
+    );
+    (loads, (&mut b.vel, &mut b.ang_mom, &mut b.omega))
         .into_par_iter()
         .enumerate()
         .with_min_len(BODIES_PER_TASK)
-        .for_each(|(i, (f, t, r, budget))| {
+        .for_each(|(i, ((f, t, r, budget), (vel, ang_mom, omega)))| {
             (*f, *t, *r, *budget) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), 0.0);
             for &e in incidence.of_body(i) {
                 let tot = &pairs[(e >> 1) as usize].total;
@@ -554,6 +496,12 @@ fn gather(world: &mut World) {
                 *r += tot.rolling_a;
                 *budget += tot.budget_a;
             }
+            let Some(h) = kick else { return };
+            if !alive[i] || asleep[i] {
+                return;
+            }
+            integrate::kick_with_rolling(vel, ang_mom, (f, t, r, *budget), 1.0 / mass[i], &g, h);
+            *omega = integrate::angular_velocity(&rot[i], &inertia[i], ang_mom);
         });
     world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
     world
