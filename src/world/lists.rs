@@ -20,7 +20,7 @@ use std::mem::take;
 use nalgebra::{Translation3, UnitQuaternion};
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
-use super::{pose, Owner, World};
+use super::{pose, Bodies, Owner, RapierParts, SeedType, WallPose, World};
 use crate::contact::neighbours::{
     gap_down, merge_by_key, sphere_gap, sphere_pairs_within, BuiltPose, History, Incidence, Listed,
     PairBlock, SpherePair, WallPair,
@@ -223,7 +223,21 @@ impl World {
         let added = fresh.iter().any(|f| *f);
         let removed = self.sync_needed;
         let synced = full || removed || mesh_moved || resync.iter().any(|r| *r);
-        let events = synced && self.sync_rapier(&resync);
+        if synced {
+            self.mark_synced(&resync);
+        }
+        // the broad phase (serial, on this thread) and the seed blocks' stale check (on the
+        // pool) at once
+        let (rapier, watch) = (&mut self.rapier, &mut self.watch);
+        let (bodies, types, wall_pose) = (&self.bodies, &self.seed_types, &self.wall_pose);
+        let mut check = || stale_seed_keys(watch, bodies, types, full);
+        let (events, stale) = match synced {
+            true => rayon::join(
+                || update_broad_phase(rapier, bodies, wall_pose, &resync),
+                check,
+            ),
+            false => (false, check()),
+        };
         // the candidates change with the broad phase's pair events, and wholesale when seeds
         // are added or removed (every seed is a candidate of every plane and cylinder wall)
         let (seed_change, wall_change) = if full || added || removed {
@@ -242,7 +256,7 @@ impl World {
         let wall_moved: Vec<bool> = (0..self.walls.len())
             .map(|w| full || self.wall_displacement(w, &self.wall_ref[w]) > half)
             .collect();
-        let seeds = self.refresh_seed_blocks(full, &seed_change);
+        let seeds = self.refresh_seed_blocks(stale, &seed_change);
         let walls = self.refresh_wall_blocks(&wall_change, &wall_moved);
         for (w, m) in wall_moved.iter().enumerate() {
             if *m {
@@ -325,46 +339,11 @@ impl World {
         (seeds, walls)
     }
 
-    /// The keys of the seed blocks among `hot` (with their poses `cold`) that may now miss a
-    /// sphere pair within the skin (all of them when `full`). A plain loop: the cheap test reads
-    /// 16 bytes of a record and two paths, and most records pass it.
-    fn stale_seed_blocks(&self, hot: &mut [Hot], cold: &[Pose], full: bool) -> Vec<Key> {
-        let path = &self.bodies.path;
-        let mut stale = Vec::new();
-        for (h, w) in hot.iter_mut().zip(cold) {
-            let paths = path[h.key.0 as usize] + path[h.key.1 as usize];
-            if full || (paths > h.limit && self.seed_block_stale(h, w, paths)) {
-                stale.push(h.key);
-            }
-        }
-        stale
-    }
-
-    /// Whether the block of seed pair `w`, whose seeds' paths have grown past the cheap test's
-    /// limit to `path`, may now miss a sphere pair within the skin; when the exact test passes,
-    /// the cheap test's baseline moves to now.
-    #[inline(never)]
-    fn seed_block_stale(&self, h: &mut Hot, w: &Pose, path: f64) -> bool {
-        let (a, b) = (h.key.0 as usize, h.key.1 as usize);
-        let bd = &self.bodies;
-        let rho = self.seed_types[bd.seed_type[b] as usize].bounding_radius;
-        let moved = w.at.moved(&bd.relative_pose(a, b), rho);
-        if moved > w.budget {
-            return true;
-        }
-        h.limit = path + (w.budget - moved);
-        false
-    }
-
-    /// Rebuild stale seed blocks; when the candidates changed, also build those of new candidates
-    /// and drop those of lost ones. Returns whether the block list changed shape.
-    fn refresh_seed_blocks(&mut self, full: bool, change: &KeyChange) -> bool {
-        use rayon::prelude::*;
+    /// Rebuild the `stale` seed blocks (`stale_seed_keys`); when the candidates changed, also
+    /// build those of new candidates and drop those of lost ones. Returns whether the block list
+    /// changed shape.
+    fn refresh_seed_blocks(&mut self, stale: Vec<Key>, change: &KeyChange) -> bool {
         let mut watch = take(&mut self.watch);
-        let stale: Vec<Key> = (watch.hot.par_chunks_mut(RECORDS_PER_TASK))
-            .zip(watch.cold.par_chunks(RECORDS_PER_TASK))
-            .flat_map_iter(|(hot, cold)| self.stale_seed_blocks(hot, cold, full))
-            .collect();
         let mut blocks = take(&mut self.pairs);
         let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
             self.build_seed_block(k, old)
@@ -503,10 +482,9 @@ impl World {
         (coeff, pairs, half)
     }
 
-    /// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current
-    /// poses and update the broad phase.
-    /// Returns whether the broad phase reported pair changes.
-    fn sync_rapier(&mut self, dirty: &[bool]) -> bool {
+    /// Record that the `dirty` seeds (and the walls) are synced with the broad phase at their
+    /// current poses (`update_broad_phase` then moves them there).
+    fn mark_synced(&mut self, dirty: &[bool]) {
         // each seed's AABB loosened by skin/2 + margin (see the module text)
         self.rapier.params.normalized_prediction_distance = 1.0 + 2.0 * self.margin / self.skin;
         for i in 0..dirty.len() {
@@ -517,65 +495,74 @@ impl World {
         }
         self.wall_sync.clone_from(&self.wall_pose);
         self.sync_needed = false;
-        let r = &mut self.rapier;
-        let mut moved: Vec<ColliderHandle> = Vec::with_capacity(self.bodies.pos.len() + 4);
-        for i in 0..self.bodies.pos.len() {
-            if !self.bodies.alive[i] || !dirty[i] {
-                continue;
-            }
-            let p = pose(&self.bodies.pos[i], &self.bodies.q[i]);
-            if let Some(rb) = r.bodies.get_mut(self.bodies.handle[i]) {
-                rb.set_position(p, false);
-            }
-            if let Some(c) = r.colliders.get_mut(self.bodies.collider[i]) {
-                c.set_position(p);
-            }
-            moved.push(self.bodies.collider[i]);
-        }
-        for (w, h) in r.wall_colliders.iter().enumerate() {
-            if let Some(h) = h {
-                let wp = &self.wall_pose[w];
-                let iso = nalgebra::Isometry3::from_parts(
-                    Translation3::from(wp.pivot_now() - wp.rotation * wp.pivot),
-                    wp.rotation,
-                );
-                if let Some(c) = r.colliders.get_mut(*h) {
-                    c.set_position(iso.into());
-                }
-                moved.push(*h);
-            }
-        }
-        let _ = r.colliders.take_modified();
-        r.events.clear();
-        let had_removed = !r.removed.is_empty();
-        r.broad_phase.update(
-            &r.params,
-            &r.colliders,
-            &r.bodies,
-            &moved,
-            &r.removed,
-            &mut r.events,
-        );
-        r.removed.clear();
-        for e in &r.events {
-            match e {
-                BroadPhasePairEvent::AddPair(_) => r.candidates.insert(collider_pair(e)),
-                BroadPhasePairEvent::DeletePair(_) => r.candidates.remove(&collider_pair(e)),
-            };
-        }
-        if had_removed {
-            // drop pairs whose collider is gone (removed seeds)
-            let owners = &r.owners;
-            let alive = &self.bodies.alive;
-            let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
-                Some(Owner::Seed(s)) => alive[s as usize],
-                Some(Owner::Wall(_)) => true,
-                None => false,
-            };
-            r.candidates.retain(|&(a, b)| ok(a) && ok(b));
-        }
-        !r.events.is_empty() || had_removed
     }
+}
+
+/// Move the `dirty` seeds' Rapier bodies and colliders (and the meshes) to their current poses
+/// and update the broad phase. Returns whether the broad phase reported pair changes.
+fn update_broad_phase(
+    r: &mut RapierParts,
+    bodies: &Bodies,
+    wall_pose: &[WallPose],
+    dirty: &[bool],
+) -> bool {
+    let mut moved: Vec<ColliderHandle> = Vec::with_capacity(bodies.pos.len() + 4);
+    for i in 0..bodies.pos.len() {
+        if !bodies.alive[i] || !dirty[i] {
+            continue;
+        }
+        let p = pose(&bodies.pos[i], &bodies.q[i]);
+        if let Some(rb) = r.bodies.get_mut(bodies.handle[i]) {
+            rb.set_position(p, false);
+        }
+        if let Some(c) = r.colliders.get_mut(bodies.collider[i]) {
+            c.set_position(p);
+        }
+        moved.push(bodies.collider[i]);
+    }
+    for (w, h) in r.wall_colliders.iter().enumerate() {
+        if let Some(h) = h {
+            let wp = &wall_pose[w];
+            let iso = nalgebra::Isometry3::from_parts(
+                Translation3::from(wp.pivot_now() - wp.rotation * wp.pivot),
+                wp.rotation,
+            );
+            if let Some(c) = r.colliders.get_mut(*h) {
+                c.set_position(iso.into());
+            }
+            moved.push(*h);
+        }
+    }
+    let _ = r.colliders.take_modified();
+    r.events.clear();
+    let had_removed = !r.removed.is_empty();
+    r.broad_phase.update(
+        &r.params,
+        &r.colliders,
+        &r.bodies,
+        &moved,
+        &r.removed,
+        &mut r.events,
+    );
+    r.removed.clear();
+    for e in &r.events {
+        match e {
+            BroadPhasePairEvent::AddPair(_) => r.candidates.insert(collider_pair(e)),
+            BroadPhasePairEvent::DeletePair(_) => r.candidates.remove(&collider_pair(e)),
+        };
+    }
+    if had_removed {
+        // drop pairs whose collider is gone (removed seeds)
+        let owners = &r.owners;
+        let alive = &bodies.alive;
+        let ok = |c: u32| match owners.get(c as usize).copied().flatten() {
+            Some(Owner::Seed(s)) => alive[s as usize],
+            Some(Owner::Wall(_)) => true,
+            None => false,
+        };
+        r.candidates.retain(|&(a, b)| ok(a) && ok(b));
+    }
+    !r.events.is_empty() || had_removed
 }
 
 /// Records one parallel task of the staleness check tests: the stale keys of each task are
@@ -597,6 +584,57 @@ fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
 /// q0^-1 q1 (no more than theta, and exact for the point farthest from the axis).
 pub(crate) fn turn_chord(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>) -> f64 {
     2.0 * (q0.inverse() * q1).imag().norm()
+}
+
+/// The keys of the seed blocks of `watch` that may now miss a sphere pair within the skin (all
+/// of them when `full`), `RECORDS_PER_TASK` records a task.
+fn stale_seed_keys(
+    watch: &mut Records,
+    bodies: &Bodies,
+    types: &[SeedType],
+    full: bool,
+) -> Vec<Key> {
+    use rayon::prelude::*;
+    (watch.hot.par_chunks_mut(RECORDS_PER_TASK))
+        .zip(watch.cold.par_chunks(RECORDS_PER_TASK))
+        .flat_map_iter(|(hot, cold)| stale_seed_blocks(bodies, types, hot, cold, full))
+        .collect()
+}
+
+/// The keys of the seed blocks among `hot` (with their poses `cold`) that may now miss a sphere
+/// pair within the skin (all of them when `full`). A plain loop: the cheap test reads 16 bytes
+/// of a record and two paths, and most records pass it.
+fn stale_seed_blocks(
+    bodies: &Bodies,
+    types: &[SeedType],
+    hot: &mut [Hot],
+    cold: &[Pose],
+    full: bool,
+) -> Vec<Key> {
+    let path = &bodies.path;
+    let mut stale = Vec::new();
+    for (h, w) in hot.iter_mut().zip(cold) {
+        let paths = path[h.key.0 as usize] + path[h.key.1 as usize];
+        if full || (paths > h.limit && seed_block_stale(bodies, types, h, w, paths)) {
+            stale.push(h.key);
+        }
+    }
+    stale
+}
+
+/// Whether the block of seed pair `w`, whose seeds' paths have grown past the cheap test's
+/// limit to `path`, may now miss a sphere pair within the skin; when the exact test passes, the
+/// cheap test's baseline moves to now.
+#[inline(never)]
+fn seed_block_stale(bodies: &Bodies, types: &[SeedType], h: &mut Hot, w: &Pose, path: f64) -> bool {
+    let (a, b) = (h.key.0 as usize, h.key.1 as usize);
+    let rho = types[bodies.seed_type[b] as usize].bounding_radius;
+    let moved = w.at.moved(&bodies.relative_pose(a, b), rho);
+    if moved > w.budget {
+        return true;
+    }
+    h.limit = path + (w.budget - moved);
+    false
 }
 
 /// Bring one kind of blocks up to date: the blocks of the `stale` keys are rebuilt, lost keys
