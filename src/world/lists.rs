@@ -173,8 +173,13 @@ impl World {
             return 0.0;
         }
         let now = &self.wall_pose[w];
-        (from.displacement - now.displacement).norm()
-            + turn_chord(&from.rotation, &now.rotation) * wall.shape.extent_about(&from.pivot)
+        let extent = wall.shape.extent_about(&from.pivot);
+        reach(
+            &(from.displacement - now.displacement),
+            &from.rotation,
+            &now.rotation,
+            extent,
+        )
     }
 
     /// Add this step's motion to every seed's path (a bound of any of its spheres' displacement;
@@ -201,12 +206,11 @@ impl World {
                     return;
                 }
                 let rho = types[seed_type[i] as usize].bounding_radius;
-                *path += (pos[i] - *last_pos).norm() + turn_chord(last_q, &q[i]) * rho;
+                *path += reach(&(pos[i] - *last_pos), last_q, &q[i], rho);
                 *last_pos = pos[i];
                 *last_q = q[i];
-                // the largest distance any of its spheres may have moved since its last sync
-                let moved = (pos[i] - ref_pos[i]).norm() + turn_chord(&ref_q[i], &q[i]) * rho;
-                *resync = full || fresh[i] || moved > margin;
+                let since_sync = reach(&(pos[i] - ref_pos[i]), &ref_q[i], &q[i], rho);
+                *resync = full || fresh[i] || since_sync > margin;
             });
         resync
     }
@@ -584,6 +588,12 @@ fn collider_pair(e: &BroadPhasePairEvent) -> (u32, u32) {
 /// q0^-1 q1 (no more than theta, and exact for the point farthest from the axis).
 pub(crate) fn turn_chord(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>) -> f64 {
     2.0 * (q0.inverse() * q1).imag().norm()
+}
+
+/// The largest distance any point within `radius` of a centre may have moved when the centre
+/// shifted by `shift` and the body turned from `q0` to `q1` (m).
+fn reach(shift: &Vec3, q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>, radius: f64) -> f64 {
+    shift.norm() + turn_chord(q0, q1) * radius
 }
 
 /// The keys of the seed blocks of `watch` that may now miss a sphere pair within the skin (all
