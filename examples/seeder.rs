@@ -9,7 +9,6 @@
 //! `assets/seeder/` as STL and are loaded from there.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 use clumpdem::experiments::seeder::{run_seeder, SeederConfig, SeederResult};
@@ -58,32 +57,19 @@ fn main() -> anyhow::Result<()> {
 
 /// Run every config, two at a time (one per core).
 fn run_all(configs: &[SeederConfig], out: &Path) -> anyhow::Result<Vec<SeederResult>> {
-    let results: Mutex<Vec<(usize, clumpdem::Result<SeederResult>)>> = Mutex::default();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                let Some(c) = configs.get(k) else { break };
-                let dir = out.join(format!("rpm-{}", c.rpm));
-                let mesh_dir = PathBuf::from("assets/seeder");
-                let r = run_seeder(c, &mesh_dir, Some(&dir), &mut |_, _| {});
-                if let Ok(r) = &r {
-                    println!(
-                        "  {:>4} rpm: {} seeds at the outlet, {:.1} s simulated in {:.0} s",
-                        c.rpm, r.counted, r.sim_time_s, r.wall_time_s
-                    );
-                }
-                results.lock().unwrap().push((k, r));
-            });
+    let results = clumpdem::sim::runs_at_a_time(configs.len(), 2, |k| {
+        let c = &configs[k];
+        let dir = out.join(format!("rpm-{}", c.rpm));
+        let r = run_seeder(c, Path::new("assets/seeder"), Some(&dir), &mut |_, _| {});
+        if let Ok(r) = &r {
+            println!(
+                "  {:>4} rpm: {} seeds at the outlet, {:.1} s simulated in {:.0} s",
+                c.rpm, r.counted, r.sim_time_s, r.wall_time_s
+            );
         }
-    });
-    let mut rs = results.into_inner().unwrap();
-    rs.sort_by_key(|r| r.0);
-    Ok(rs
-        .into_iter()
-        .map(|r| r.1)
-        .collect::<clumpdem::Result<_>>()?)
+        r
+    })?;
+    Ok(results.into_iter().collect::<clumpdem::Result<_>>()?)
 }
 
 fn print_table(results: &[SeederResult]) {

@@ -38,6 +38,51 @@ pub fn run_parallel_loops_here() {
         .build_global();
 }
 
+/// One rayon pool of all the cores, for runs started from threads outside rayon's global pool:
+/// a run inside `install` starts its parallel loops on a pool thread, while one started from
+/// a plain thread hands each loop to the global pool and sleeps until it is done, several times
+/// a step (session 10: 3x the wall time of a 368-sphere repose run, and a hang on one thread).
+pub fn shared_pool() -> Result<rayon::ThreadPool> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(cores);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::invalid(format!("thread pool: {e}")))
+}
+
+/// `run(k)` for k in 0..count, `at_a_time` of them at once, each inside one shared pool (see
+/// [`shared_pool`]), so that runs still going when the others are done get the idle cores.
+/// The results come back in the order of k.
+pub fn runs_at_a_time<T: Send>(
+    count: usize,
+    at_a_time: usize,
+    run: impl Fn(usize) -> T + Sync,
+) -> Result<Vec<T>> {
+    let pool = shared_pool()?;
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::with_capacity(count));
+    std::thread::scope(|s| {
+        for _ in 0..at_a_time.clamp(1, count.max(1)) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                if k >= count {
+                    break;
+                }
+                let r = pool.install(|| run(k));
+                done.lock().unwrap().push((k, r));
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap();
+    done.sort_by_key(|r| r.0);
+    Ok(done.into_iter().map(|r| r.1).collect())
+}
+
 /// Advance the world by one step, running `factories` first. Fails with the step, the body
 /// and the cause when the state turns non-finite or an overlap exceeds the allowed fraction.
 pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {

@@ -596,26 +596,13 @@ pub fn run_replicates(
     out_dir: Option<&Path>,
 ) -> Result<ReplicateSummary> {
     let start = Instant::now();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let results: std::sync::Mutex<Vec<(usize, Result<ReposeResult>)>> = Default::default();
-    std::thread::scope(|s| {
-        for _ in 0..threads.clamp(1, replicates.max(1)) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if k >= replicates {
-                    break;
-                }
-                let mut c = cfg.clone();
-                c.seed = cfg.seed + k as u64;
-                let dir = out_dir.map(|d| d.join(format!("rep-{k}")));
-                let r = run_repose(&c, clump, dir.as_deref(), &mut |_| {}).map(|x| x.0);
-                results.lock().unwrap().push((k, r));
-            });
-        }
-    });
-    let mut rs = results.into_inner().unwrap();
-    rs.sort_by_key(|r| r.0);
-    let reps: Vec<ReposeResult> = rs.into_iter().map(|r| r.1).collect::<Result<_>>()?;
+    let reps = crate::sim::runs_at_a_time(replicates, threads, |k| {
+        let mut c = cfg.clone();
+        c.seed = cfg.seed + k as u64;
+        let dir = out_dir.map(|d| d.join(format!("rep-{k}")));
+        run_repose(&c, clump, dir.as_deref(), &mut |_| {}).map(|x| x.0)
+    })?;
+    let reps: Vec<ReposeResult> = reps.into_iter().collect::<Result<_>>()?;
     summarise(reps, start.elapsed().as_secs_f64())
 }
 

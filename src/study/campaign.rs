@@ -375,7 +375,9 @@ where
                 .as_ref()
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
-    let pool = shared_pool()?;
+    // one pool shared by every worker's runs (session 4: Table 9 in 28:26 against 34:32 with a
+    // pool per worker)
+    let pool = crate::sim::shared_pool()?;
     let worker = || -> Result<()> {
         while !stopped() {
             let i = next.fetch_add(1, Ordering::SeqCst);
@@ -463,17 +465,6 @@ where
         complete,
         notes,
     })
-}
-
-/// One rayon pool of all the cores, shared by every campaign worker's runs: while several
-/// runs go their parallel loops share the cores, and a run still going when the others are
-/// done gets the idle ones (session 4: Table 9 in 28:26 against 34:32 with a pool per worker).
-fn shared_pool() -> Result<rayon::ThreadPool> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(cores)
-        .build()
-        .map_err(|e| Error::invalid(format!("campaign thread pool: {e}")))
 }
 
 /// The responses in the campaign's order; error when one is missing or extra.
