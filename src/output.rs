@@ -266,6 +266,10 @@ pub struct SeriesRow {
     pub listed_pairs: usize,
     /// Body-pair and wall-body blocks searched so far.
     pub blocks_built: u64,
+    /// Steps so far.
+    pub steps: u64,
+    /// Wall-clock time since the run started (s): with `steps`, the cost of each stretch.
+    pub wall_s: f64,
 }
 
 /// CSV time series, flushed row by row.

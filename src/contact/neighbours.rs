@@ -413,6 +413,15 @@ pub fn sphere_pairs_within(
     a.tree.pairs_within(b.tree, &at.rot, &at.shift, skin, out)
 }
 
+/// Whether any sphere of `a` overlaps any sphere of `b` (stops at the first such pair).
+pub fn spheres_overlap(a: &BodyView, b: &BodyView) -> bool {
+    if (b.pos - a.pos).norm() >= a.bounding_radius + b.bounding_radius {
+        return false;
+    }
+    let at = BuiltPose::of(&a.rot, &a.pos, &b.rot, &b.pos);
+    a.tree.overlaps(b.tree, &at.rot, &at.shift)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -205,6 +205,51 @@ impl SphereTree {
         gap.0
     }
 
+    /// Whether any sphere of `self` overlaps any sphere of `other` (placed as in
+    /// [`Self::pairs_within`] with a zero skin), stopping at the first overlapping pair.
+    pub fn overlaps(&self, other: &SphereTree, rot: &Matrix3<f64>, shift: &Vec3) -> bool {
+        if self.nodes.is_empty() || other.nodes.is_empty() {
+            return false;
+        }
+        let place = |c: &Vec3| rot * c + shift;
+        let apart = |d2: f64, radii: f64| d2 >= radii * radii;
+        let mut stack = [(0u32, 0u32); 128];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (ia, ib) = stack[top];
+            let (na, nb) = (&self.nodes[ia as usize], &other.nodes[ib as usize]);
+            if apart(
+                (na.center - place(&nb.center)).norm_squared(),
+                na.radius + nb.radius,
+            ) {
+                continue;
+            }
+            let split_a = nb.count > 0 || (na.count == 0 && na.radius >= nb.radius);
+            let children = match (na.count > 0, nb.count > 0) {
+                (true, true) => {
+                    let hit = other.leaf(nb).iter().any(|&j| {
+                        let (cj, rj) = (place(&other.centers[j as usize]), other.radii[j as usize]);
+                        self.leaf(na).iter().any(|&i| {
+                            let d2 = (self.centers[i as usize] - cj).norm_squared();
+                            !apart(d2, self.radii[i as usize] + rj)
+                        })
+                    });
+                    if hit {
+                        return true;
+                    }
+                    continue;
+                }
+                _ if split_a => [(na.second, ib), (na.first, ib)],
+                _ => [(ia, nb.second), (ia, nb.first)],
+            };
+            stack[top] = children[0];
+            stack[top + 1] = children[1];
+            top += 2;
+        }
+        false
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn leaf_pairs(
         &self,
@@ -297,6 +342,31 @@ mod tests {
             bound >= skin && bound <= gap + 1e-12,
             "bound {bound} gap {gap}"
         );
+    }
+
+    #[test]
+    fn overlap_test_matches_the_zero_skin_pair_search() {
+        let (ca, ra) = cloud(300, 0.0);
+        let (cb, rb) = cloud(250, 1.0);
+        let (ta, tb) = (SphereTree::new(&ca, &ra), SphereTree::new(&cb, &rb));
+        let rot = *Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3).matrix();
+        let (mut hits, mut misses) = (0, 0);
+        for k in 0..40 {
+            let shift = Vec3::new(2.0 + 0.15 * k as f64, 0.3, 0.1);
+            let mut pairs = vec![];
+            ta.pairs_within(&tb, &rot, &shift, 0.0, &mut pairs);
+            assert_eq!(
+                ta.overlaps(&tb, &rot, &shift),
+                !pairs.is_empty(),
+                "shift {shift:?}"
+            );
+            if pairs.is_empty() {
+                misses += 1;
+            } else {
+                hits += 1;
+            }
+        }
+        assert!(hits > 0 && misses > 0, "{hits} overlapping, {misses} apart");
     }
 
     #[test]

@@ -466,6 +466,8 @@ pub fn run_repose_mixed(
                 sleeping: w.sleeping_seeds(),
                 listed_pairs: w.listed_pairs(),
                 blocks_built: w.blocks_built,
+                steps: w.steps,
+                wall_s: start.elapsed().as_secs_f64(),
             })?;
         }
         let calm = ke < cfg.settle.kinetic_energy_per_seed;

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::World;
-use crate::contact::neighbours::sphere_pairs_within;
+use crate::contact::neighbours::spheres_overlap;
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::Vec3;
 
@@ -203,14 +203,12 @@ impl Factory {
 pub fn fits(world: &World, seed_type: usize, p: &Vec3, q: &UnitQuaternion<f64>) -> bool {
     let t = &world.seed_types[seed_type];
     let probe = world.view_of(seed_type, *p, q.to_rotation_matrix().into_inner());
-    let mut hits = Vec::new();
     for i in world.alive_seeds() {
         let ti = &world.seed_types[world.bodies.seed_type[i] as usize];
         if (world.bodies.pos[i] - p).norm() > t.bounding_radius + ti.bounding_radius {
             continue;
         }
-        sphere_pairs_within(&probe, &world.view(i), 0.0, &mut hits);
-        if !hits.is_empty() {
+        if spheres_overlap(&probe, &world.view(i)) {
             return false;
         }
     }
