@@ -380,10 +380,29 @@ impl World {
         (a, b): (u32, u32),
         old: Option<&PairBlock<SpherePair>>,
     ) -> (Watch, Option<PairBlock<SpherePair>>) {
+        let (ia, ib) = (a as usize, b as usize);
+        thread_local! {
+            /// The pair search's output, reused by every build on this thread.
+            static FOUND: std::cell::RefCell<Vec<(u32, u32)>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        FOUND.with_borrow_mut(|found| {
+            found.clear();
+            let gap = sphere_pairs_within(&self.view(ia), &self.view(ib), self.skin, found);
+            self.seed_block_of((a, b), gap, found, old)
+        })
+    }
+
+    /// The block of seeds a < b whose sphere pairs within the skin are `local` (local indices),
+    /// the gap of every other pair being at least `gap`, and its record.
+    fn seed_block_of(
+        &self,
+        (a, b): (u32, u32),
+        gap: f64,
+        local: &[(u32, u32)],
+        old: Option<&PairBlock<SpherePair>>,
+    ) -> (Watch, Option<PairBlock<SpherePair>>) {
         let bd = &self.bodies;
         let (ia, ib) = (a as usize, b as usize);
-        let mut local = Vec::new();
-        let gap = sphere_pairs_within(&self.view(ia), &self.view(ib), self.skin, &mut local);
         let at = bd.relative_pose(ia, ib);
         let watch = Watch {
             key: (a, b),
@@ -400,8 +419,8 @@ impl World {
         let (fa, fb) = (ta.first_sphere as u32, tb.first_sphere as u32);
         let (c, r) = (&self.sphere_centers, &self.sphere_radii);
         let pairs: Vec<SpherePair> = local
-            .into_iter()
-            .map(|(i, j)| {
+            .iter()
+            .map(|&(i, j)| {
                 let (sa, sb) = (fa + i, fb + j);
                 SpherePair {
                     sa,
