@@ -312,11 +312,18 @@ mod tests {
         (c, r)
     }
 
+    type Cloud = (Vec<Vec3>, Vec<f64>);
+
+    /// Two clouds of 300 and 250 spheres and their trees.
+    fn two_clouds() -> (Cloud, Cloud, SphereTree, SphereTree) {
+        let (a, b) = (cloud(300, 0.0), cloud(250, 1.0));
+        let (ta, tb) = (SphereTree::new(&a.0, &a.1), SphereTree::new(&b.0, &b.1));
+        (a, b, ta, tb)
+    }
+
     #[test]
     fn pair_search_matches_brute_force() {
-        let (ca, ra) = cloud(300, 0.0);
-        let (cb, rb) = cloud(250, 1.0);
-        let (ta, tb) = (SphereTree::new(&ca, &ra), SphereTree::new(&cb, &rb));
+        let ((ca, ra), (cb, rb), ta, tb) = two_clouds();
         let rot = *Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7).matrix();
         let shift = Vec3::new(4.5, 0.5, -0.2);
         let skin = 0.15;
@@ -346,9 +353,7 @@ mod tests {
 
     #[test]
     fn overlap_test_matches_the_zero_skin_pair_search() {
-        let (ca, ra) = cloud(300, 0.0);
-        let (cb, rb) = cloud(250, 1.0);
-        let (ta, tb) = (SphereTree::new(&ca, &ra), SphereTree::new(&cb, &rb));
+        let (_, _, ta, tb) = two_clouds();
         let rot = *Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3).matrix();
         let (mut hits, mut misses) = (0, 0);
         for k in 0..40 {
