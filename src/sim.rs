@@ -43,14 +43,8 @@ pub fn run_parallel_loops_here() {
 /// a plain thread hands each loop to the global pool and sleeps until it is done, several times
 /// a step (session 10: 3x the wall time of a 368-sphere repose run, and a hang on one thread).
 pub fn shared_pool() -> Result<rayon::ThreadPool> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = std::env::var("RAYON_NUM_THREADS")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .filter(|&n| n > 0)
-        .unwrap_or(cores);
+    // rayon's default size: `RAYON_NUM_THREADS`, else every core
     rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
         .build()
         .map_err(|e| Error::invalid(format!("thread pool: {e}")))
 }

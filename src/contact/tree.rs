@@ -181,25 +181,10 @@ impl SphereTree {
             if gap.pruned(d2, na.radius + nb.radius, skin) {
                 continue;
             }
-            match (na.count > 0, nb.count > 0) {
-                (true, true) => self.leaf_pairs(na, other, nb, &place, skin, &mut gap, out),
-                (false, true) => {
-                    stack.push((na.second, ib));
-                    stack.push((na.first, ib));
-                }
-                (true, false) => {
-                    stack.push((ia, nb.second));
-                    stack.push((ia, nb.first));
-                }
-                (false, false) => {
-                    if na.radius >= nb.radius {
-                        stack.push((na.second, ib));
-                        stack.push((na.first, ib));
-                    } else {
-                        stack.push((ia, nb.second));
-                        stack.push((ia, nb.first));
-                    }
-                }
+            if na.count > 0 && nb.count > 0 {
+                self.leaf_pairs(na, other, nb, &place, skin, &mut gap, out);
+            } else {
+                stack.extend(descend((ia, na), (ib, nb)));
             }
         }
         gap.0
@@ -225,26 +210,22 @@ impl SphereTree {
             ) {
                 continue;
             }
-            let split_a = nb.count > 0 || (na.count == 0 && na.radius >= nb.radius);
-            let children = match (na.count > 0, nb.count > 0) {
-                (true, true) => {
-                    let hit = other.leaf(nb).iter().any(|&j| {
-                        let (cj, rj) = (place(&other.centers[j as usize]), other.radii[j as usize]);
-                        self.leaf(na).iter().any(|&i| {
-                            let d2 = (self.centers[i as usize] - cj).norm_squared();
-                            !apart(d2, self.radii[i as usize] + rj)
-                        })
-                    });
-                    if hit {
-                        return true;
-                    }
-                    continue;
+            if na.count > 0 && nb.count > 0 {
+                let hit = other.leaf(nb).iter().any(|&j| {
+                    let (cj, rj) = (place(&other.centers[j as usize]), other.radii[j as usize]);
+                    self.leaf(na).iter().any(|&i| {
+                        let d2 = (self.centers[i as usize] - cj).norm_squared();
+                        !apart(d2, self.radii[i as usize] + rj)
+                    })
+                });
+                if hit {
+                    return true;
                 }
-                _ if split_a => [(na.second, ib), (na.first, ib)],
-                _ => [(ia, nb.second), (ia, nb.first)],
-            };
-            stack[top] = children[0];
-            stack[top + 1] = children[1];
+                continue;
+            }
+            let [second, first] = descend((ia, na), (ib, nb));
+            stack[top] = second;
+            stack[top + 1] = first;
             top += 2;
         }
         false
@@ -273,6 +254,17 @@ impl SphereTree {
                 }
             }
         }
+    }
+}
+
+/// The two node pairs to visit below a pair of nodes that are not both leaves, in push order
+/// (the first child last, so it is visited first): the children of the inner node, or of the
+/// larger one when both are inner.
+fn descend((ia, na): (u32, &Node), (ib, nb): (u32, &Node)) -> [(u32, u32); 2] {
+    if nb.count > 0 || (na.count == 0 && na.radius >= nb.radius) {
+        [(na.second, ib), (na.first, ib)]
+    } else {
+        [(ia, nb.second), (ia, nb.first)]
     }
 }
 

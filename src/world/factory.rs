@@ -203,14 +203,12 @@ impl Factory {
 pub fn fits(world: &World, seed_type: usize, p: &Vec3, q: &UnitQuaternion<f64>) -> bool {
     let t = &world.seed_types[seed_type];
     let probe = world.view_of(seed_type, *p, q.to_rotation_matrix().into_inner());
-    for i in world.alive_seeds() {
-        let ti = &world.seed_types[world.bodies.seed_type[i] as usize];
-        if (world.bodies.pos[i] - p).norm() > t.bounding_radius + ti.bounding_radius {
-            continue;
-        }
-        if spheres_overlap(&probe, &world.view(i)) {
-            return false;
-        }
+    // `spheres_overlap` passes over seeds whose bounding spheres are apart
+    if world
+        .alive_seeds()
+        .any(|i| spheres_overlap(&probe, &world.view(i)))
+    {
+        return false;
     }
     for (w, wall) in world.walls.iter().enumerate() {
         let pose = &world.wall_pose[w];
