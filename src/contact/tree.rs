@@ -10,6 +10,11 @@ use crate::Vec3;
 /// Spheres per leaf.
 const LEAF: usize = 4;
 
+/// Room on the stack of a two-tree traversal. Median splits keep a tree's depth at about
+/// log2(n / LEAF) + 1 levels (13 for the 9,514 surface spheres of peanut-9772), and a traversal
+/// holds at most the two depths plus one node pairs: no allocation per search.
+const PAIR_STACK: usize = 128;
+
 /// One node: a bounding sphere and either two children or a run of leaf items.
 #[derive(Clone, Copy, Debug)]
 struct Node {
@@ -173,9 +178,11 @@ impl SphereTree {
             return gap.0;
         }
         let place = |c: &Vec3| rot * c + shift;
-        let mut stack: Vec<(u32, u32)> = Vec::with_capacity(64);
-        stack.push((0, 0));
-        while let Some((ia, ib)) = stack.pop() {
+        let mut stack = [(0u32, 0u32); PAIR_STACK];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (ia, ib) = stack[top];
             let (na, nb) = (&self.nodes[ia as usize], &other.nodes[ib as usize]);
             let d2 = (na.center - place(&nb.center)).norm_squared();
             if gap.pruned(d2, na.radius + nb.radius, skin) {
@@ -184,7 +191,8 @@ impl SphereTree {
             if na.count > 0 && nb.count > 0 {
                 self.leaf_pairs(na, other, nb, &place, skin, &mut gap, out);
             } else {
-                stack.extend(descend((ia, na), (ib, nb)));
+                [stack[top], stack[top + 1]] = descend((ia, na), (ib, nb));
+                top += 2;
             }
         }
         gap.0
@@ -198,7 +206,7 @@ impl SphereTree {
         }
         let place = |c: &Vec3| rot * c + shift;
         let apart = |d2: f64, radii: f64| d2 >= radii * radii;
-        let mut stack = [(0u32, 0u32); 128];
+        let mut stack = [(0u32, 0u32); PAIR_STACK];
         let mut top = 1;
         while top > 0 {
             top -= 1;
@@ -223,9 +231,7 @@ impl SphereTree {
                 }
                 continue;
             }
-            let [second, first] = descend((ia, na), (ib, nb));
-            stack[top] = second;
-            stack[top + 1] = first;
+            [stack[top], stack[top + 1]] = descend((ia, na), (ib, nb));
             top += 2;
         }
         false

@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{IsTerminal, Write};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -367,7 +367,6 @@ where
     let writer = Mutex::new((file, Vec::<Record>::new()));
     let failures = Mutex::new(Vec::<String>::new());
     let halt = AtomicBool::new(false);
-    let next = AtomicUsize::new(0);
     let stopped = || {
         halt.load(Ordering::SeqCst)
             || config
@@ -376,67 +375,51 @@ where
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
     // one pool shared by every worker's runs (session 4: Table 9 in 28:26 against 34:32 with a
-    // pool per worker)
-    let pool = crate::sim::shared_pool()?;
-    let worker = || -> Result<()> {
-        while !stopped() {
-            let i = next.fetch_add(1, Ordering::SeqCst);
-            let Some(&(point, replicate)) = todo.get(i) else {
-                break;
-            };
-            let seed = run_seed(config.seed, point.run, replicate);
-            let t0 = Instant::now();
-            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                pool.install(|| f(point, replicate, seed))
-            }));
-            let result = match out {
-                Ok(Ok(resp)) => order_responses(&resp, &config.responses),
-                Ok(Err(e)) => Err(e),
-                Err(p) => Err(Error::invalid(format!("panicked: {}", panic_message(&p)))),
-            };
-            match result {
-                Ok(responses) => {
-                    let rec = Record {
-                        run: point.run,
-                        replicate,
-                        seed,
-                        factors: point.factors.iter().map(|p| p.1).collect(),
-                        responses,
-                        wall_time_s: t0.elapsed().as_secs_f64(),
-                    };
-                    let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
-                    w.0.write_all(record_line(&rec).as_bytes())
-                        .and_then(|_| w.0.flush())
-                        .map_err(|e| Error::io(csv_path, e))?;
-                    w.1.push(rec);
-                    bar.inc(1);
-                    bar.set_message(format!("run {} rep {}", point.run, replicate));
-                }
-                Err(e) => {
-                    failures
-                        .lock()
-                        .unwrap_or_else(|e| e.into_inner())
-                        .push(format!("run {} replicate {replicate}: {e}", point.run));
-                    if !config.keep_going {
-                        halt.store(true, Ordering::SeqCst);
-                    }
+    // pool per worker); a run pulled after a stop is passed over
+    let io_results = crate::sim::runs_at_a_time(todo.len(), config.threads, |i| -> Result<()> {
+        if stopped() {
+            return Ok(());
+        }
+        let (point, replicate) = todo[i];
+        let seed = run_seed(config.seed, point.run, replicate);
+        let t0 = Instant::now();
+        let out =
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| f(point, replicate, seed)));
+        let result = match out {
+            Ok(Ok(resp)) => order_responses(&resp, &config.responses),
+            Ok(Err(e)) => Err(e),
+            Err(p) => Err(Error::invalid(format!("panicked: {}", panic_message(&p)))),
+        };
+        match result {
+            Ok(responses) => {
+                let rec = Record {
+                    run: point.run,
+                    replicate,
+                    seed,
+                    factors: point.factors.iter().map(|p| p.1).collect(),
+                    responses,
+                    wall_time_s: t0.elapsed().as_secs_f64(),
+                };
+                let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
+                w.0.write_all(record_line(&rec).as_bytes())
+                    .and_then(|_| w.0.flush())
+                    .map_err(|e| Error::io(csv_path, e))?;
+                w.1.push(rec);
+                bar.inc(1);
+                bar.set_message(format!("run {} rep {}", point.run, replicate));
+            }
+            Err(e) => {
+                failures
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push(format!("run {} replicate {replicate}: {e}", point.run));
+                if !config.keep_going {
+                    halt.store(true, Ordering::SeqCst);
                 }
             }
         }
         Ok(())
-    };
-    let io_results: Vec<Result<()>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..config.threads.min(todo.len().max(1)))
-            .map(|_| s.spawn(worker))
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(Error::invalid("campaign worker panicked")))
-            })
-            .collect()
-    });
+    })?;
     bar.finish_and_clear();
     io_results.into_iter().collect::<Result<Vec<()>>>()?;
     let (_, new) = writer.into_inner().unwrap_or_else(|e| e.into_inner());
@@ -495,6 +478,7 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::AtomicUsize;
 
     fn points() -> Vec<Point> {
         (1..=5)
