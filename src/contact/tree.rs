@@ -174,65 +174,73 @@ impl SphereTree {
         out: &mut Vec<(u32, u32)>,
     ) -> f64 {
         let mut gap = Gap(f64::INFINITY);
-        if self.nodes.is_empty() || other.nodes.is_empty() {
-            return gap.0;
-        }
         let place = |c: &Vec3| rot * c + shift;
-        let mut stack = [(0u32, 0u32); PAIR_STACK];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let (ia, ib) = stack[top];
-            let (na, nb) = (&self.nodes[ia as usize], &other.nodes[ib as usize]);
+        self.walk_pairs(other, |na, nb| {
             let d2 = (na.center - place(&nb.center)).norm_squared();
             if gap.pruned(d2, na.radius + nb.radius, skin) {
-                continue;
-            }
-            if na.count > 0 && nb.count > 0 {
+                Visit::Pass
+            } else if na.count > 0 && nb.count > 0 {
                 self.leaf_pairs(na, other, nb, &place, skin, &mut gap, out);
+                Visit::Pass
             } else {
-                [stack[top], stack[top + 1]] = descend((ia, na), (ib, nb));
-                top += 2;
+                Visit::Descend
             }
-        }
+        });
         gap.0
     }
 
     /// Whether any sphere of `self` overlaps any sphere of `other` (placed as in
     /// [`Self::pairs_within`] with a zero skin), stopping at the first overlapping pair.
     pub fn overlaps(&self, other: &SphereTree, rot: &Matrix3<f64>, shift: &Vec3) -> bool {
+        let place = |c: &Vec3| rot * c + shift;
+        let apart = |d2: f64, radii: f64| d2 >= radii * radii;
+        self.walk_pairs(other, |na, nb| {
+            if apart(
+                (na.center - place(&nb.center)).norm_squared(),
+                na.radius + nb.radius,
+            ) {
+                return Visit::Pass;
+            }
+            if na.count == 0 || nb.count == 0 {
+                return Visit::Descend;
+            }
+            let hit = other.leaf(nb).iter().any(|&j| {
+                let (cj, rj) = (place(&other.centers[j as usize]), other.radii[j as usize]);
+                self.leaf(na).iter().any(|&i| {
+                    let d2 = (self.centers[i as usize] - cj).norm_squared();
+                    !apart(d2, self.radii[i as usize] + rj)
+                })
+            });
+            if hit {
+                Visit::Stop
+            } else {
+                Visit::Pass
+            }
+        })
+    }
+
+    /// Visit node pairs of `self` and `other` depth first from the two roots, each pair's
+    /// children (see [`descend`]) when `visit` says [`Visit::Descend`], which it may only say of
+    /// a pair that is not two leaves. Returns whether `visit` stopped the walk (never, when a
+    /// tree is empty).
+    fn walk_pairs(&self, other: &SphereTree, mut visit: impl FnMut(&Node, &Node) -> Visit) -> bool {
         if self.nodes.is_empty() || other.nodes.is_empty() {
             return false;
         }
-        let place = |c: &Vec3| rot * c + shift;
-        let apart = |d2: f64, radii: f64| d2 >= radii * radii;
         let mut stack = [(0u32, 0u32); PAIR_STACK];
         let mut top = 1;
         while top > 0 {
             top -= 1;
             let (ia, ib) = stack[top];
             let (na, nb) = (&self.nodes[ia as usize], &other.nodes[ib as usize]);
-            if apart(
-                (na.center - place(&nb.center)).norm_squared(),
-                na.radius + nb.radius,
-            ) {
-                continue;
-            }
-            if na.count > 0 && nb.count > 0 {
-                let hit = other.leaf(nb).iter().any(|&j| {
-                    let (cj, rj) = (place(&other.centers[j as usize]), other.radii[j as usize]);
-                    self.leaf(na).iter().any(|&i| {
-                        let d2 = (self.centers[i as usize] - cj).norm_squared();
-                        !apart(d2, self.radii[i as usize] + rj)
-                    })
-                });
-                if hit {
-                    return true;
+            match visit(na, nb) {
+                Visit::Pass => {}
+                Visit::Stop => return true,
+                Visit::Descend => {
+                    [stack[top], stack[top + 1]] = descend((ia, na), (ib, nb));
+                    top += 2;
                 }
-                continue;
             }
-            [stack[top], stack[top + 1]] = descend((ia, na), (ib, nb));
-            top += 2;
         }
         false
     }
@@ -261,6 +269,16 @@ impl SphereTree {
             }
         }
     }
+}
+
+/// What a two-tree walk does after visiting a pair of nodes.
+enum Visit {
+    /// Nothing below this pair to visit (apart, or its leaves are done).
+    Pass,
+    /// Visit the pairs below it.
+    Descend,
+    /// End the walk.
+    Stop,
 }
 
 /// The two node pairs to visit below a pair of nodes that are not both leaves, in push order
