@@ -543,5 +543,29 @@ fn cli_calibrate_demo_writes_report() {
     // a simulation campaign refuses to resume into the demo's files
     let (ok, _, err) = clumpdem(&["calibrate", "--quick", "--out", &d]);
     assert!(!ok && err.contains("another campaign"), "{err}");
+    // --json prints calibration.json: the optimum and 95 % intervals by config field, the
+    // verification summary, the runs
+    let (ok, out, err) = clumpdem(&["calibrate", "--demo", "--quiet", "--json", "--out", &d]);
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let saved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("calibration.json")).unwrap())
+            .unwrap();
+    assert_eq!(j, saved);
+    for f in [
+        "seed_seed.static_friction",
+        "seed_seed.rolling_friction",
+        "seed_steel.rolling_friction",
+    ] {
+        let v = j["optimum"][f].as_f64().unwrap();
+        let iv = &j["intervals"][f];
+        assert!(
+            iv[0].as_f64().unwrap() <= v && v <= iv[1].as_f64().unwrap(),
+            "{f}: {iv}"
+        );
+    }
+    assert_eq!(j["verification"]["n"], 6);
+    assert!(j["verification"]["ci95_deg"].as_f64().unwrap() > 0.0);
+    assert_eq!(j["runs"], 36 + 12 + 51 + 6);
     std::fs::remove_dir_all(&dir).ok();
 }

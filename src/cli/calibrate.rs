@@ -1,14 +1,19 @@
-//! `clumpdem calibrate`: the paper's calibration chain (PB -> steepest ascent -> BBD ->
-//! optimum -> verification) run on the repose simulation, with a report. `--quick` runs small
-//! piles of coarse seeds (minutes); `--demo` a known analytic surface (tests the chain).
+//! `clumpdem calibrate`: the paper's calibration chain (PB -> steepest ascent to the target ->
+//! BBD -> optimum with bootstrap intervals -> verification on fresh seeds) run on the repose
+//! simulation, with a report, `calibration.json` and a runnable `optimum.toml`. `--quick` runs
+//! small piles of coarse seeds (minutes); `--demo` a known analytic surface (tests the chain).
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clumpdem::experiments::repose::{load_clump, ClumpSource, ReposeConfig};
-use clumpdem::study::calibrate::repose_response;
+use clumpdem::study::calibrate::{
+    config_field, config_of_point, repose_response, with_physical_bounds,
+};
 use clumpdem::study::campaign::{CampaignConfig, Point, Response};
-use clumpdem::study::chain::{self, ChainConfig, FactorSpec, Stage};
+use clumpdem::study::chain::{self, ChainConfig, ChainResult, FactorSpec, Stage, Summary, Tally};
 use clumpdem::study::report::{self, Reference};
-use std::path::PathBuf;
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// The paper's Table 2 (PB factors and levels).
 const TABLE2: &str = include_str!("../../assets/paper/table2_pb_levels.csv");
@@ -16,18 +21,35 @@ const TABLE2: &str = include_str!("../../assets/paper/table2_pb_levels.csv");
 /// Arguments of `clumpdem calibrate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder: one campaign CSV per stage (resumable), report.md and figures.
+    /// Output folder: one campaign CSV per stage (resumable), report.md, figures,
+    /// calibration.json and optimum.toml.
     #[arg(long)]
     out: PathBuf,
     /// Screening factors and levels (paper Table 2 layout; default: the paper's Table 2).
     #[arg(long)]
     levels: Option<PathBuf>,
-    /// Target angle of repose, deg.
-    #[arg(long, default_value_t = 24.57)]
+    /// Target angle of repose, deg (the paper's measured 24.57).
+    #[arg(long, default_value_t = 24.57, allow_negative_numbers = true)]
     target: f64,
-    /// Replicates per design point.
+    /// Standard uncertainty of the measured angle, deg (0: none given; the paper gives none).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    target_sd: f64,
+    /// Replicates per design point (the paper: 3).
     #[arg(long, default_value_t = 3)]
     replicates: u32,
+    /// Verification replicates at the optimum, on seeds used nowhere in the design.
+    #[arg(long, default_value_t = 6)]
+    verification_replicates: u32,
+    /// Also run the optimum on the shipped peanut with this many spheres (e.g. 1176), without
+    /// re-tuning.
+    #[arg(long)]
+    check_spheres: Option<usize>,
+    /// Replicates of that check.
+    #[arg(long, default_value_t = 3)]
+    check_replicates: u32,
+    /// Bootstrap draws for the parameters' 95 % intervals.
+    #[arg(long, default_value_t = 2000)]
+    bootstrap_draws: usize,
     /// Runs at a time.
     #[arg(long, default_value_t = 2)]
     threads: usize,
@@ -49,6 +71,9 @@ pub struct Args {
     /// Use the coarse chain peanut with this many spheres (overrides the config's clump).
     #[arg(long)]
     chain: Option<usize>,
+    /// Print calibration.json on stdout instead of the report's path.
+    #[arg(long)]
+    json: bool,
     /// Hide the progress bar.
     #[arg(long)]
     quiet: bool,
@@ -69,7 +94,11 @@ fn demo_response(p: &Point, seed: u64) -> f64 {
 /// The repose config the campaign starts from.
 fn base_config(a: &Args) -> Result<ReposeConfig> {
     let mut cfg = match (&a.config, a.quick) {
-        (Some(p), _) => ReposeConfig::from_toml(&std::fs::read_to_string(p)?)?,
+        (Some(p), _) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("repose config {}", p.display()))?;
+            ReposeConfig::from_toml(&text)?
+        }
         (None, true) => ReposeConfig::quick(100),
         (None, false) => ReposeConfig::default(),
     };
@@ -83,13 +112,100 @@ fn base_config(a: &Args) -> Result<ReposeConfig> {
     Ok(cfg)
 }
 
+/// `{mean_deg, sd_deg, n, ci95_deg}` of replicates.
+fn summary_json(v: &[f64]) -> Value {
+    let s = Summary::of(v);
+    json!({"mean_deg": s.mean, "sd_deg": s.sd, "n": s.n, "ci95_deg": s.ci95, "piles_deg": v})
+}
+
+/// The machine-readable result (`calibration.json`).
+fn result_json(
+    r: &ChainResult,
+    factors: &[FactorSpec],
+    tally: Tally,
+    threads: usize,
+    check_label: &str,
+) -> Result<Value> {
+    let field = |letter: &str| -> Result<&'static str> {
+        let f = factors
+            .iter()
+            .find(|f| f.name == letter)
+            .context("factor")?;
+        Ok(config_field(&f.description)?)
+    };
+    let mut optimum = Map::new();
+    for (letter, v) in &r.optimum.factors {
+        optimum.insert(field(letter)?.to_string(), json!(v));
+    }
+    let mut intervals = Map::new();
+    if let Some(b) = &r.bootstrap {
+        for i in &b.intervals {
+            intervals.insert(field(&i.factor)?.to_string(), json!([i.low, i.high]));
+        }
+    }
+    Ok(json!({
+        "optimum": optimum,
+        "calibrated": r.selected.iter().map(|l| field(l)).collect::<Result<Vec<_>>>()?,
+        "intervals": intervals,
+        "bootstrap": r.bootstrap,
+        "verification": summary_json(&r.verification),
+        "clump_check": if r.clump_check.is_empty() { Value::Null } else {
+            let mut v = summary_json(&r.clump_check);
+            v["clump"] = json!(check_label);
+            v
+        },
+        "runs": r.runs,
+        "run_time_s": tally.run_time_s,
+        "wall_time_s": tally.run_time_s / threads as f64,
+        "runs_at_a_time": threads,
+        "notes": r.notes,
+        "version": env!("CARGO_PKG_VERSION"),
+    }))
+}
+
+/// Write `optimum.toml`: the base config at the optimum, with a seed used nowhere in the chain.
+fn write_optimum(
+    path: &Path,
+    base: &ReposeConfig,
+    factors: &[FactorSpec],
+    optimum: &Point,
+    seed: u64,
+) -> Result<()> {
+    let mut cfg = config_of_point(base, factors, optimum)?;
+    cfg.seed = seed;
+    let body = toml::to_string(&cfg).context("optimum.toml")?;
+    let text = format!(
+        "# The calibrated optimum of `clumpdem calibrate` (calibration.json beside this file),\n\
+         # a complete repose config: `clumpdem repose --config optimum.toml`.\n{body}"
+    );
+    std::fs::write(path, text).with_context(|| format!("write {}", path.display()))?;
+    Ok(())
+}
+
 /// Run `clumpdem calibrate`.
 pub fn run(a: Args) -> Result<()> {
     let factors = match &a.levels {
         Some(p) => FactorSpec::from_csv(p)?,
         None => FactorSpec::from_csv_str(TABLE2, "paper Table 2")?,
     };
-    let cfg = ChainConfig::paper(factors, a.target);
+    let factors = with_physical_bounds(factors)?;
+    let mut cfg = ChainConfig::paper(factors, a.target);
+    clumpdem::error::check_range("target_sd", a.target_sd, 0.0, f64::INFINITY, true, false)?;
+    cfg.target_sd = a.target_sd;
+    cfg.replicates = a.replicates;
+    cfg.verification_replicates = a.verification_replicates;
+    cfg.bootstrap.draws = a.bootstrap_draws;
+    cfg.bootstrap.seed = a.seed;
+    let base = base_config(&a)?;
+    let check_base = a.check_spheres.filter(|_| !a.demo).map(|n| {
+        let mut c = base.clone();
+        c.clump = ClumpSource::Peanut { spheres: n };
+        c
+    });
+    if let Some(n) = a.check_spheres {
+        cfg.clump_check_replicates = a.check_replicates;
+        cfg.clump_check_label = format!("peanut-{n}");
+    }
     let cc = CampaignConfig {
         replicates: a.replicates,
         seed: a.seed,
@@ -102,19 +218,23 @@ pub fn run(a: Args) -> Result<()> {
         progress: !a.quiet,
         ..Default::default()
     };
-    let base = base_config(&a)?;
     let clump = load_clump(&base)?;
-    let sim = |_: Stage, p: &Point, _: u32, seed: u64| -> clumpdem::Result<Response> {
+    let check_clump = check_base.as_ref().map(load_clump).transpose()?;
+    let sim = |stage: Stage, p: &Point, _: u32, seed: u64| -> clumpdem::Result<Response> {
         if a.demo {
-            Ok(Response::from([(
+            return Ok(Response::from([(
                 "angle_deg".to_string(),
                 demo_response(p, seed),
-            )]))
-        } else {
-            repose_response(&base, &clump, &cfg.factors, p, seed)
+            )]));
+        }
+        match (stage, &check_base, &check_clump) {
+            (Stage::ClumpCheck, Some(b), Some(c)) => repose_response(b, c, &cfg.factors, p, seed),
+            _ => repose_response(&base, &clump, &cfg.factors, p, seed),
         }
     };
-    let result = chain::calibrate(&cfg, chain::campaign_evaluator(&a.out, &cc, sim))?;
+    let tally = Mutex::new(Tally::default());
+    let result = chain::calibrate(&cfg, chain::campaign_evaluator(&a.out, &cc, &tally, sim))?;
+    let tally = tally.into_inner().unwrap_or_else(|e| e.into_inner());
     let reference = Reference {
         label: "paper (EDEM)".into(),
         optimum: vec![("E".into(), 0.43), ("G".into(), 0.50), ("H".into(), 0.12)],
@@ -125,12 +245,36 @@ pub fn run(a: Args) -> Result<()> {
             .to_string()
     } else {
         format!(
-            "Responses: the hollow-cylinder repose simulation on clumpdem: {} seeds of {:?} ({} spheres), cylinder {} mm, lift {} m/s, time step rule {:?} at {}; other parameters at Table 2's middle levels.",
-            base.seeds, base.clump, clump.spheres.len(), base.cylinder.inner_diameter * 1e3, base.cylinder.lift_speed, base.time_step.rule, base.time_step.fraction
+            "Responses: the hollow-cylinder repose simulation on clumpdem: {} seeds of {:?} ({} spheres), cylinder {} mm, lift {} m/s, time step rule {:?} at {}; factors not carried past screening at Table 2's middle levels. {} simulations, {:.0} s of run time on {} runs at a time ({:.1} min of wall time).",
+            base.seeds, base.clump, clump.spheres.len(), base.cylinder.inner_diameter * 1e3, base.cylinder.lift_speed, base.time_step.rule, base.time_step.fraction,
+            result.runs, tally.run_time_s, a.threads, tally.run_time_s / a.threads as f64 / 60.0
         )
     };
-    let intro = intro.as_str();
-    let path = report::write_report(&result, &cfg, Some(&reference), intro, &a.out)?;
-    println!("{}", path.display());
+    let path = report::write_report(&result, &cfg, Some(&reference), &intro, &a.out)?;
+    let out = result_json(
+        &result,
+        &cfg.factors,
+        tally,
+        a.threads,
+        &cfg.clump_check_label,
+    )?;
+    let json_path = a.out.join("calibration.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&out)? + "\n")
+        .with_context(|| format!("write {}", json_path.display()))?;
+    if !a.demo {
+        let fresh = clumpdem::study::campaign::run_seed(a.seed ^ 0x6f70_7469_6d75_6d00, 1, 0);
+        write_optimum(
+            &a.out.join("optimum.toml"),
+            &base,
+            &cfg.factors,
+            &result.optimum,
+            fresh,
+        )?;
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("{}", path.display());
+    }
     Ok(())
 }

@@ -24,6 +24,69 @@ pub fn set_parameter(cfg: &mut ReposeConfig, name: &str, value: f64) -> Result<(
     Ok(())
 }
 
+/// The repose config field a Table 2 parameter sets (dotted path, as in the TOML file).
+pub fn config_field(name: &str) -> Result<&'static str> {
+    Ok(match name {
+        "poisson_ratio_seed" => "seed_material.poisson_ratio",
+        "shear_modulus_seed" => "seed_material.shear_modulus",
+        "restitution_seed_seed" => "seed_seed.restitution",
+        "restitution_seed_steel" => "seed_steel.restitution",
+        "static_friction_seed_seed" => "seed_seed.static_friction",
+        "static_friction_seed_steel" => "seed_steel.static_friction",
+        "rolling_friction_seed_seed" => "seed_seed.rolling_friction",
+        "rolling_friction_seed_steel" => "seed_steel.rolling_friction",
+        _ => {
+            return Err(Error::invalid(format!(
+                "unknown calibration parameter `{name}`"
+            )))
+        }
+    })
+}
+
+/// The value a Table 2 parameter takes in the config (shear modulus in MPa, as Table 2).
+pub fn get_parameter(cfg: &ReposeConfig, name: &str) -> Result<f64> {
+    Ok(match name {
+        "poisson_ratio_seed" => cfg.seed_material.poisson_ratio,
+        "shear_modulus_seed" => cfg.seed_material.shear_modulus / 1e6,
+        "restitution_seed_seed" => cfg.seed_seed.restitution,
+        "restitution_seed_steel" => cfg.seed_steel.restitution,
+        "static_friction_seed_seed" => cfg.seed_seed.static_friction,
+        "static_friction_seed_steel" => cfg.seed_steel.static_friction,
+        "rolling_friction_seed_seed" => cfg.seed_seed.rolling_friction,
+        "rolling_friction_seed_steel" => cfg.seed_steel.rolling_friction,
+        _ => {
+            return Err(Error::invalid(format!(
+                "unknown calibration parameter `{name}`"
+            )))
+        }
+    })
+}
+
+/// Physical bounds of a Table 2 parameter that a calibration path may go to beyond Table 2's
+/// ranges: friction >= 0.05, restitution in (0, 1), Poisson's ratio below 0.5, moduli > 0.
+pub fn physical_bounds(name: &str) -> Result<[f64; 2]> {
+    config_field(name)?;
+    Ok(
+        if name.starts_with("static_friction") || name.starts_with("rolling_friction") {
+            [0.05, f64::INFINITY]
+        } else if name.starts_with("restitution") {
+            [0.01, 0.99]
+        } else if name.starts_with("poisson") {
+            [0.0, 0.49]
+        } else {
+            [0.01, f64::INFINITY]
+        },
+    )
+}
+
+/// Table 2's factors with the physical bounds of their parameters.
+pub fn with_physical_bounds(mut factors: Vec<FactorSpec>) -> Result<Vec<FactorSpec>> {
+    for f in &mut factors {
+        f.bounds = physical_bounds(&f.description)?;
+    }
+    Ok(factors)
+}
+
 /// The config of design point `p`: every factor of the point set through its Table 2 name; the
 /// factors it leaves out keep the base config's values (Table 2 middle levels by default).
 pub fn config_of_point(

@@ -334,18 +334,47 @@ pub fn run_campaign<F>(
 where
     F: Fn(&Point, u32, u64) -> Result<Response> + Sync,
 {
+    let all: Vec<u32> = points.iter().map(|p| p.run).collect();
+    run_campaign_part(points, &all, config, csv_path, f)
+}
+
+/// [`run_campaign`] for the runs `run_now` of a campaign whose planned points are `points`
+/// (a sequential stage such as a path, evaluated a few points at a time): the CSV is checked
+/// against every planned point, only the runs of `run_now` are run, and `complete` says
+/// whether those are finished.
+pub fn run_campaign_part<F>(
+    points: &[Point],
+    run_now: &[u32],
+    config: &CampaignConfig,
+    csv_path: &Path,
+    f: F,
+) -> Result<CampaignOutcome>
+where
+    F: Fn(&Point, u32, u64) -> Result<Response> + Sync,
+{
     let names = check_points(points)?;
+    let planned = points;
+    if let Some(r) = run_now
+        .iter()
+        .find(|r| !planned.iter().any(|p| p.run == **r))
+    {
+        return Err(Error::invalid(format!(
+            "campaign: run {r} is not a planned point"
+        )));
+    }
+    let points: Vec<&Point> = points.iter().filter(|p| run_now.contains(&p.run)).collect();
     if config.responses.is_empty() {
         return Err(Error::invalid("campaign: no response names"));
     }
     crate::error::check_range("threads", config.threads as f64, 1.0, 1024.0, true, true)?;
     let head = header(&names, &config.responses);
-    let by_run: BTreeMap<u32, &Point> = points.iter().map(|p| (p.run, p)).collect();
+    let by_run: BTreeMap<u32, &Point> = planned.iter().map(|p| (p.run, p)).collect();
     let mut notes = vec![];
     let existing = read_existing(csv_path, &by_run, &head, config, &mut notes)?;
     let done: BTreeSet<(u32, u32)> = existing.iter().map(|r| (r.run, r.replicate)).collect();
     let todo: Vec<(&Point, u32)> = points
         .iter()
+        .copied()
         .flat_map(|p| (0..config.replicates).map(move |r| (p, r)))
         .filter(|(p, r)| !done.contains(&(p.run, *r)))
         .collect();

@@ -7,3 +7,4 @@ pub mod closed_loop;
 pub mod doe;
 pub mod report;
 pub mod sphere_study;
+pub mod uncertainty;

@@ -1,7 +1,7 @@
 //! Calibration report: Markdown tables laid out like the paper's (Tables 2-8, Eq 11), a Pareto
 //! chart of the screening effects and response-surface contour plots (SVG, [`crate::plot`]).
 
-use super::chain::{ChainConfig, ChainResult};
+use super::chain::{ChainConfig, ChainResult, StageRuns};
 use super::doe::{Coding, ScreeningFit, SurfaceFit};
 use crate::plot::{Chart, Grid, Mark, Style, PALETTE};
 use crate::{Error, Result};
@@ -264,59 +264,18 @@ pub fn markdown(
     for fig in figures.iter().filter(|f| f.starts_with("pareto")) {
         let _ = writeln!(s, "![Pareto chart]({fig})\n");
     }
-    s += "## Steepest ascent (Table 6)\n\n";
-    let mut h: Vec<&str> = vec!["run"];
-    h.extend(r.selected.iter().map(|s| s.as_str()));
-    h.extend(["response (mean ± sd)", "relative error %"]);
-    s += &header(&h);
-    for (i, p) in r.path.points.iter().enumerate() {
-        let mut c = vec![format!(
-            "{}{}",
-            i + 1,
-            if i == r.best_path_index {
-                " (best)"
-            } else {
-                ""
-            }
-        )];
-        c.extend(
-            r.selected
-                .iter()
-                .map(|n| format!("{}", p.get(n).unwrap_or(f64::NAN))),
-        );
-        c.push(mean_pm(&r.path.replicates[i]));
-        c.push(fmt(r.path_rel_error_pct[i], 2));
-        s += &row(&c);
-    }
-    let _ = writeln!(
-        s,
-        "\nRelative error = |response - {}| / {} (one denominator throughout).\n",
-        cfg.target, cfg.target
-    );
+    s += &path_section(r, cfg, figures);
     s += "## Box-Behnken levels (Table 3)\n\n";
-    let mut h: Vec<&str> = vec!["level"];
-    h.extend(r.selected.iter().map(|s| s.as_str()));
-    s += &header(&h);
-    for lv in [-1.0, 0.0, 1.0] {
-        let mut c = vec![format!("{lv}")];
-        c.extend(
-            r.coding
-                .factors
-                .iter()
-                .map(|f| format!("{}", f.to_actual(lv))),
-        );
-        s += &row(&c);
+    if let Some((c1, b1)) = &r.first_bbd {
+        s += "The first design did not reach the target inside its box; it was re-centred once. The first design:\n\n";
+        s += &levels_table(&r.selected, c1);
+        s += "\nIts runs (mean ± sd of the replicates):\n\n";
+        s += &runs_table(&r.selected, b1);
+        s += "\nThe re-centred design, used from here on:\n\n";
     }
+    s += &levels_table(&r.selected, &r.coding);
     s += "\n## Box-Behnken runs (Table 7)\n\n";
-    h.push("response (mean ± sd)");
-    h[0] = "run";
-    s += &header(&h);
-    for (i, x) in r.bbd.coded.iter().enumerate() {
-        let mut c = vec![(i + 1).to_string()];
-        c.extend(x.iter().map(|v| format!("{v}")));
-        c.push(mean_pm(&r.bbd.replicates[i]));
-        s += &row(&c);
-    }
+    s += &runs_table(&r.selected, &r.bbd);
     s += &anova_table(&r.surface);
     let _ = writeln!(
         s,
@@ -327,6 +286,9 @@ pub fn markdown(
         let _ = writeln!(s, "![response surface]({fig})\n");
     }
     s += &optimum_section(r, cfg, reference);
+    for fig in figures.iter().filter(|f| f.starts_with("verification")) {
+        let _ = writeln!(s, "\n![verification piles]({fig})");
+    }
     if !r.notes.is_empty() || !r.surface.warnings.is_empty() {
         s += "\n## Notes\n\n";
         for n in r.notes.iter().chain(&r.surface.warnings) {
@@ -334,6 +296,232 @@ pub fn markdown(
         }
     }
     s
+}
+
+fn levels_table(selected: &[String], coding: &Coding) -> String {
+    let mut h: Vec<&str> = vec!["level"];
+    h.extend(selected.iter().map(|s| s.as_str()));
+    let mut s = header(&h);
+    for lv in [-1.0, 0.0, 1.0] {
+        let mut c = vec![format!("{lv}")];
+        c.extend(coding.factors.iter().map(|f| fmt(f.to_actual(lv), 4)));
+        s += &row(&c);
+    }
+    s
+}
+
+fn runs_table(selected: &[String], runs: &StageRuns) -> String {
+    let mut h: Vec<&str> = vec!["run"];
+    h.extend(selected.iter().map(|s| s.as_str()));
+    h.push("response (mean ± sd)");
+    let mut s = header(&h);
+    for (i, x) in runs.coded.iter().enumerate() {
+        let mut c = vec![(i + 1).to_string()];
+        c.extend(x.iter().map(|v| format!("{v}")));
+        c.push(mean_pm(&runs.replicates[i]));
+        s += &row(&c);
+    }
+    s
+}
+
+fn path_section(r: &ChainResult, cfg: &ChainConfig, figures: &[String]) -> String {
+    let p = &r.path;
+    let mut s = String::from("## Steepest ascent (Table 6)\n\n");
+    let (b0, b) = &p.first_order;
+    let model: Vec<String> = r
+        .selected
+        .iter()
+        .zip(b)
+        .map(|(n, bi)| format!("{} {:.3} {n}", if *bi < 0.0 { '-' } else { '+' }, bi.abs()))
+        .collect();
+    let _ = writeln!(
+        s,
+        "The path follows this engine's screening model in coded Table 2 units, `{} = {b0:.3} {}` \
+         (coefficients = effects / 2), from the design centre toward {}. One step moves the lead \
+         factor {} by **{:.3} coded units** (half the first-order model's distance to the target, \
+         within [{}, {}]) and every other factor in proportion to its coefficient: step = ({}). \
+         Points are evaluated {} at a time; the path stops when two successive points bracket \
+         the target, and stays within each factor's physical bounds. The Box-Behnken design is \
+         centred where the bracketing pair crosses the target; each factor's half-range is its \
+         path step, at least {} of its Table 2 units.\n",
+        cfg.response,
+        model.join(" "),
+        cfg.target,
+        p.lead,
+        p.step,
+        cfg.path.min_step,
+        cfg.path.max_step,
+        r.selected
+            .iter()
+            .zip(&p.direction)
+            .map(|(n, d)| format!("{n} {:+.3}", d * p.step))
+            .collect::<Vec<_>>()
+            .join(", "),
+        cfg.path.batch,
+        super::chain::MIN_BBD_HALF_RANGE,
+    );
+    let mut h: Vec<&str> = vec!["path index"];
+    h.extend(r.selected.iter().map(|s| s.as_str()));
+    h.extend(["response (mean ± sd)", "relative error %"]);
+    s += &header(&h);
+    let mut order: Vec<usize> = (0..p.index.len()).collect();
+    order.sort_by_key(|&i| p.index[i]);
+    for i in order {
+        let bracketed = p.bracket.is_some_and(|(a, b)| a == i || b == i);
+        let mut c = vec![format!(
+            "{}{}",
+            p.index[i],
+            if bracketed { " (bracket)" } else { "" }
+        )];
+        c.extend(
+            r.selected
+                .iter()
+                .map(|n| format!("{}", p.runs.points[i].get(n).unwrap_or(f64::NAN))),
+        );
+        c.push(mean_pm(&p.runs.replicates[i]));
+        c.push(fmt(
+            100.0 * (p.runs.means[i] - cfg.target).abs() / cfg.target,
+            2,
+        ));
+        s += &row(&c);
+    }
+    let crossing: Vec<String> = r
+        .selected
+        .iter()
+        .zip(&p.crossing)
+        .map(|(n, v)| format!("{n} {v:.4}"))
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nRelative error = |response - {t}| / {t} (one denominator throughout). {}; the design is centred at {}.\n",
+        match p.bracket {
+            Some(_) => "The bracketing pair's linear crossing of the target",
+            None => "The target was not bracketed: the point nearest it",
+        },
+        crossing.join(", "),
+        t = cfg.target,
+    );
+    if !p.left_screening_range.is_empty() {
+        let _ = writeln!(
+            s,
+            "The path left Table 2's ranges: {} (within the physical bounds).\n",
+            p.left_screening_range
+                .iter()
+                .map(|(n, v)| format!("{n} reached {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for fig in figures.iter().filter(|f| f.starts_with("path")) {
+        let _ = writeln!(s, "![steepest-ascent path]({fig})\n");
+    }
+    s
+}
+
+/// The steepest-ascent path: mean response per path index with replicate sd bars, the target,
+/// and the bracket.
+pub fn path_chart(r: &ChainResult, cfg: &ChainConfig) -> Chart {
+    let p = &r.path;
+    let mut c = Chart::new(560, 380)
+        .title("Steepest-ascent path toward the target")
+        .x_label(format!(
+            "path index (steps of {:.3} coded units of {})",
+            p.step, p.lead
+        ))
+        .y_label(format!("{} (mean ± sd of replicates)", cfg.response));
+    let mut pts: Vec<(f64, f64)> = vec![];
+    for i in 0..p.index.len() {
+        let x = f64::from(p.index[i]);
+        let (m, sd, _) = super::campaign::mean_sd(&p.runs.replicates[i]);
+        pts.push((x, m));
+        c.push(Mark::line(
+            vec![(x, m - sd), (x, m + sd)],
+            Style::css("#333").width(1.2),
+        ));
+        for y in [m - sd, m + sd] {
+            c.push(Mark::line(
+                vec![(x - 0.08, y), (x + 0.08, y)],
+                Style::css("#333").width(1.2),
+            ));
+        }
+    }
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    c.push(Mark::line(pts.clone(), Style::color(0).label("path mean")));
+    c.push(Mark::Scatter {
+        points: pts,
+        style: Style::color(0),
+        radius: 4.0,
+    });
+    if let Some((a, b)) = p.bracket {
+        let br: Vec<(f64, f64)> = [a, b]
+            .iter()
+            .map(|&i| (f64::from(p.index[i]), p.runs.means[i]))
+            .collect();
+        c.push(Mark::Scatter {
+            points: br,
+            style: Style::css("#d62728").label("bracket"),
+            radius: 6.5,
+        });
+    }
+    c.push(Mark::HLine {
+        y: cfg.target,
+        style: Style::css("#d62728")
+            .dashed()
+            .label(format!("target {}", cfg.target)),
+    });
+    c
+}
+
+/// Verification replicates: each pile, and the mean with its 95 % interval, beside the target
+/// (and the clump check when run).
+pub fn verification_chart(r: &ChainResult, cfg: &ChainConfig, clump_label: &str) -> Chart {
+    let mut c = Chart::new(560, 380)
+        .title("Verification at the calibrated optimum (fresh seeds)")
+        .x_label("replicate pile")
+        .y_label(format!("{} (deg)", cfg.response));
+    let sets: Vec<(&[f64], String, usize)> = [
+        (
+            r.verification.as_slice(),
+            "calibration clump".to_string(),
+            0,
+        ),
+        (r.clump_check.as_slice(), clump_label.to_string(), 2),
+    ]
+    .into_iter()
+    .filter(|(v, _, _)| !v.is_empty())
+    .collect();
+    let mut x0 = 0.0;
+    for (v, label, color) in sets {
+        let pts: Vec<(f64, f64)> = v
+            .iter()
+            .enumerate()
+            .map(|(i, y)| (x0 + 1.0 + i as f64, *y))
+            .collect();
+        let sm = super::chain::Summary::of(v);
+        let xm = x0 + 1.0 + v.len() as f64;
+        c.push(Mark::Scatter {
+            points: pts,
+            style: Style::color(color).label(format!("{label}: piles")),
+            radius: 4.0,
+        });
+        c.push(Mark::line(
+            vec![(xm, sm.mean - sm.ci95), (xm, sm.mean + sm.ci95)],
+            Style::color(color).width(2.0),
+        ));
+        c.push(Mark::Scatter {
+            points: vec![(xm, sm.mean)],
+            style: Style::color(color).label(format!("{label}: mean ± 95 % CI")),
+            radius: 6.0,
+        });
+        x0 = xm + 1.0;
+    }
+    c.push(Mark::HLine {
+        y: cfg.target,
+        style: Style::css("#d62728")
+            .dashed()
+            .label(format!("measured {}", cfg.target)),
+    });
+    c
 }
 
 fn anova_table(f: &SurfaceFit) -> String {
@@ -377,13 +565,12 @@ fn optimum_section(r: &ChainResult, cfg: &ChainConfig, reference: Option<&Refere
     let sol = &r.solution;
     let _ = writeln!(
         s,
-        "Solution set of model = {} in the design box: {} ({} samples).\n",
+        "The set where the fitted model equals {} is a surface in the design box: {} ({} samples). \
+         The reported point is the one of that surface **nearest the design centre** (coded units): \
+         the path bracketed the target there, the design predicts best there, and it is the least \
+         change from the levels the path measured.\n",
         cfg.target,
-        if sol.reachable {
-            "reached"
-        } else {
-            "not reached"
-        },
+        if sol.reachable { "reached" } else { "not reached" },
         sol.samples
     );
     s += &header(&[
@@ -391,6 +578,7 @@ fn optimum_section(r: &ChainResult, cfg: &ChainConfig, reference: Option<&Refere
         "solution set min",
         "solution set max",
         "chosen optimum",
+        "95 % interval (bootstrap)",
     ]);
     for (i, n) in r.selected.iter().enumerate() {
         let ext = sol
@@ -400,22 +588,103 @@ fn optimum_section(r: &ChainResult, cfg: &ChainConfig, reference: Option<&Refere
             .copied()
             .unwrap_or([f64::NAN; 2]);
         let opt = r.coding.factors[i].to_actual(r.optimum_coded[i]);
-        s += &row(&[n.clone(), fmt(ext[0], 4), fmt(ext[1], 4), fmt(opt, 4)]);
+        let ci = r.bootstrap.as_ref().map_or("-".into(), |b| {
+            format!(
+                "[{}, {}]",
+                fmt(b.intervals[i].low, 4),
+                fmt(b.intervals[i].high, 4)
+            )
+        });
+        s += &row(&[n.clone(), fmt(ext[0], 4), fmt(ext[1], 4), fmt(opt, 4), ci]);
     }
-    let (m, sd, n) = r.verification_summary;
-    let err = 100.0 * (m - cfg.target).abs() / cfg.target;
-    let _ = writeln!(s, "\nVerification at the optimum: **{m:.2} ± {sd:.2}** ({n} replicates), relative error {err:.2} % to {}.\n", cfg.target);
+    if let Some(b) = &r.bootstrap {
+        let _ = writeln!(
+            s,
+            "\nIntervals: parametric bootstrap of the Box-Behnken fit, {} draws: the fitted means plus \
+             normal residuals whose variance is drawn from its sampling distribution (residual sd \
+             {:.3}, {} d.o.f.), refitted, solved by the same rule; 2.5 and 97.5 % quantiles. Target \
+             uncertainty used: {} ({}). {} draws did not reach the target inside the box and are left out.\n",
+            b.draws,
+            b.residual_sd,
+            b.residual_df,
+            b.target_sd,
+            if b.target_sd > 0.0 { "the measured angle's standard uncertainty" } else { "the paper reports the measured angle without its scatter, so none is added" },
+            b.unreached
+        );
+    }
+    s += &surface_table(r, cfg);
+    let v = r.verification_summary;
+    let err = 100.0 * (v.mean - cfg.target) / cfg.target;
+    let covers = (v.mean - cfg.target).abs() <= v.ci95;
+    let _ = writeln!(
+        s,
+        "\nVerification at the optimum on fresh seeds: **{:.2} ± {:.2} deg** (mean ± sd, {} piles), \
+         95 % interval of the mean {:.2} .. {:.2}, relative error {err:+.2} % to {}; the interval {} the target.\n",
+        v.mean, v.sd, v.n, v.mean - v.ci95, v.mean + v.ci95, cfg.target,
+        if covers { "contains" } else { "does not contain" }
+    );
+    if !r.clump_check.is_empty() {
+        let c = super::chain::Summary::of(&r.clump_check);
+        let _ = writeln!(
+            s,
+            "The same parameters on {} without re-tuning: **{:.2} ± {:.2} deg** ({} piles, 95 % interval ±{:.2}), {:+.2} deg from the calibration clump.\n",
+            cfg.clump_check_label, c.mean, c.sd, c.n, c.ci95, c.mean - v.mean
+        );
+    }
     if let Some(re) = reference {
-        s += &header(&["", "ours", &re.label]);
-        for (name, v) in &re.optimum {
+        s += &header(&["", "this engine", &re.label]);
+        for (name, val) in &re.optimum {
             let ours = r.optimum.get(name).map_or("-".into(), |x| fmt(x, 3));
-            s += &row(&[name.clone(), ours, format!("{v}")]);
+            s += &row(&[name.clone(), ours, format!("{val}")]);
         }
         s += &row(&[
             "verification".into(),
-            format!("{m:.2} ± {sd:.2}"),
+            format!("{:.2} ± {:.2}", v.mean, v.sd),
             format!("{}", re.verification),
         ]);
+    }
+    s
+}
+
+/// Points of the solution surface: the lead factor that reaches the target for a 3 x 3 grid of
+/// the other two (coded -1, 0, +1), from the fitted model.
+fn surface_table(r: &ChainResult, cfg: &ChainConfig) -> String {
+    let k = r.selected.len();
+    if k != 3 {
+        return String::new();
+    }
+    let lead = r
+        .selected
+        .iter()
+        .position(|n| *n == r.path.lead)
+        .unwrap_or(0);
+    let others: Vec<usize> = (0..k).filter(|&i| i != lead).collect();
+    let mut s = format!(
+        "\nThe solution surface (model = {}): the {} that reaches the target for settings of {} and {} \
+         (\"-\": not inside the box).\n\n",
+        cfg.target, r.selected[lead], r.selected[others[0]], r.selected[others[1]]
+    );
+    s += &header(&[
+        &r.selected[others[0]],
+        &r.selected[others[1]],
+        &r.selected[lead],
+    ]);
+    for u in [-1.0, 0.0, 1.0] {
+        for w in [-1.0, 0.0, 1.0] {
+            let mut x = vec![0.0; k];
+            x[others[0]] = u;
+            x[others[1]] = w;
+            let roots = super::uncertainty::roots_along(&r.surface.model, cfg.target, lead, &x);
+            let cell = roots
+                .iter()
+                .min_by(|a, b| a.abs().total_cmp(&b.abs()))
+                .map_or("-".into(), |t| fmt(r.coding.factors[lead].to_actual(*t), 4));
+            s += &row(&[
+                fmt(r.coding.factors[others[0]].to_actual(u), 4),
+                fmt(r.coding.factors[others[1]].to_actual(w), 4),
+                cell,
+            ]);
+        }
     }
     s
 }
@@ -455,6 +724,15 @@ pub fn write_report(
         write_atomic(&dir.join(&name), &chart.to_svg())?;
         figures.push(name);
     }
+    let name = "path.svg".to_string();
+    write_atomic(&dir.join(&name), &path_chart(r, cfg).to_svg())?;
+    figures.push(name);
+    let name = "verification.svg".to_string();
+    write_atomic(
+        &dir.join(&name),
+        &verification_chart(r, cfg, &cfg.clump_check_label).to_svg(),
+    )?;
+    figures.push(name);
     let path = dir.join("report.md");
     write_atomic(&path, &markdown(r, cfg, reference, &figures, intro))?;
     Ok(path)
