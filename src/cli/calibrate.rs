@@ -50,6 +50,10 @@ pub struct Args {
     /// Bootstrap draws for the parameters' 95 % intervals.
     #[arg(long, default_value_t = 2000)]
     bootstrap_draws: usize,
+    /// Calibrate exactly these factors (comma-separated letters, at least 3, e.g. E,G,H)
+    /// instead of the screening's choice; the screening still runs and is reported.
+    #[arg(long, value_delimiter = ',')]
+    factors: Option<Vec<String>>,
     /// Runs at a time.
     #[arg(long, default_value_t = 2)]
     threads: usize,
@@ -192,6 +196,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut cfg = ChainConfig::paper(factors, a.target);
     clumpdem::error::check_range("target_sd", a.target_sd, 0.0, f64::INFINITY, true, false)?;
     cfg.target_sd = a.target_sd;
+    cfg.factors_to_calibrate = a.factors.clone();
     cfg.replicates = a.replicates;
     cfg.verification_replicates = a.verification_replicates;
     cfg.bootstrap.draws = a.bootstrap_draws;

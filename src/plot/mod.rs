@@ -410,7 +410,7 @@ impl Chart {
                 20.0
             };
         let top = if self.title.is_empty() { 20.0 } else { 40.0 };
-        let bottom = self.height as f64 - 56.0;
+        let bottom = self.height as f64 - 56.0 - self.legend_height();
         let f = Frame {
             x: Scale {
                 d0: x0,
@@ -522,7 +522,7 @@ impl Chart {
         text(
             s,
             cx,
-            self.height as f64 - 18.0,
+            f.bottom + 38.0,
             &self.x_label,
             13.0,
             Anchor::Middle,
@@ -544,9 +544,9 @@ impl Chart {
         }
     }
 
-    fn draw_legend(&self, s: &mut String, f: &Frame) {
-        let entries: Vec<(&Style, bool)> = self
-            .marks
+    /// Legend entries: the labelled marks' styles, and whether each is drawn as a dot.
+    fn legend_entries(&self) -> Vec<(&Style, bool)> {
+        self.marks
             .iter()
             .filter_map(|m| match m {
                 Mark::Line { style, .. }
@@ -557,44 +557,65 @@ impl Chart {
                 _ => None,
             })
             .filter(|(st, _)| st.label.is_some())
-            .collect();
-        if entries.is_empty() {
-            return;
+            .collect()
+    }
+
+    /// The legend's rows below the x-axis label: entry indices per row, flowed across the width.
+    fn legend_rows(&self) -> Vec<Vec<(usize, f64)>> {
+        let avail = self.width as f64 - 40.0;
+        let mut rows: Vec<Vec<(usize, f64)>> = vec![];
+        let mut used = f64::INFINITY;
+        for (i, (st, _)) in self.legend_entries().iter().enumerate() {
+            let w = st.label.as_ref().map_or(0, |l| l.chars().count()) as f64 * 7.0 + 48.0;
+            if used + w > avail {
+                rows.push(vec![]);
+                used = 0.0;
+            }
+            rows.last_mut().expect("a row").push((i, used));
+            used += w;
         }
-        let wmax = entries
-            .iter()
-            .map(|(st, _)| st.label.as_ref().map_or(0, |l| l.chars().count()))
-            .max()
-            .unwrap_or(0) as f64;
-        let (bw, bh) = (wmax * 7.0 + 44.0, entries.len() as f64 * 18.0 + 8.0);
-        let (x0, y0) = (f.right - bw - 8.0, f.top + 8.0);
-        let _ = writeln!(
-            s,
-            r##"<rect x="{x0:.2}" y="{y0:.2}" width="{bw:.2}" height="{bh:.2}" fill="white" fill-opacity="0.85" stroke="#999"/>"##
-        );
-        for (i, (st, dot)) in entries.iter().enumerate() {
-            let y = y0 + 16.0 + 18.0 * i as f64;
-            if *dot {
-                circle(s, (x0 + 17.0, y - 4.0), 4.0, &st.color);
-            } else {
-                line(
+        rows
+    }
+
+    /// Height of the legend band under the plot (0 without labelled marks).
+    fn legend_height(&self) -> f64 {
+        match self.legend_rows().len() {
+            0 => 0.0,
+            n => n as f64 * 18.0 + 6.0,
+        }
+    }
+
+    /// The legend, below the plot and its x-axis label, so that it never covers data.
+    fn draw_legend(&self, s: &mut String, _f: &Frame) {
+        let entries = self.legend_entries();
+        let y_top = self.height as f64 - self.legend_height();
+        for (r, row) in self.legend_rows().iter().enumerate() {
+            let y = y_top + 14.0 + 18.0 * r as f64;
+            for &(i, dx) in row {
+                let (st, dot) = entries[i];
+                let x0 = 20.0 + dx;
+                if dot {
+                    circle(s, (x0 + 11.0, y - 4.0), 4.0, &st.color);
+                } else {
+                    line(
+                        s,
+                        (x0, y - 4.0),
+                        (x0 + 22.0, y - 4.0),
+                        &st.color,
+                        st.width,
+                        &st.dash,
+                    );
+                }
+                text(
                     s,
-                    (x0 + 6.0, y - 4.0),
-                    (x0 + 28.0, y - 4.0),
-                    &st.color,
-                    st.width,
-                    &st.dash,
+                    x0 + 28.0,
+                    y,
+                    st.label.as_deref().unwrap_or(""),
+                    12.0,
+                    Anchor::Start,
+                    "",
                 );
             }
-            text(
-                s,
-                x0 + 34.0,
-                y,
-                st.label.as_deref().unwrap_or(""),
-                12.0,
-                Anchor::Start,
-                "",
-            );
         }
     }
 }

@@ -201,6 +201,10 @@ pub struct PathRule {
     pub max_step: f64,
     /// Points evaluated at a time (a pair fills two workers' replicates evenly).
     pub batch: usize,
+    /// The path stops as stalled when this many successive points come no closer to the target
+    /// than the best point before them, by two standard errors of a point's mean (the lead
+    /// factor's effect has saturated).
+    pub stall_points: usize,
     /// Round path values to this many decimals, or not at all.
     pub decimals: Option<i32>,
 }
@@ -214,6 +218,7 @@ impl Default for PathRule {
             min_step: 0.5,
             max_step: 1.0,
             batch: 2,
+            stall_points: 4,
             decimals: Some(3),
         }
     }
@@ -233,6 +238,9 @@ pub struct ChainConfig {
     pub target_sd: f64,
     /// Factor selection rule.
     pub selection: Selection,
+    /// Calibrate exactly these factors instead of the screening's choice (the screening still
+    /// runs and is reported); at least 3 for the Box-Behnken design.
+    pub factors_to_calibrate: Option<Vec<String>>,
     /// The steepest-ascent path.
     pub path: PathRule,
     /// Centre points of the Box-Behnken design (paper: 5).
@@ -262,6 +270,7 @@ impl ChainConfig {
             target,
             target_sd: 0.0,
             selection: Selection::default(),
+            factors_to_calibrate: None,
             path: PathRule::default(),
             centre_points: 5,
             resolution: 101,
@@ -658,6 +667,26 @@ where
         run_batch(eval, &ks, &mut runs, &mut index)?;
         next = if forward { next + batch } else { next - batch };
         bracket = find_bracket(&runs, &order(&runs, &index));
+        let o = order(&runs, &index);
+        let miss = |i: usize| (runs.means[o[i]] - t).abs();
+        let n = rule.stall_points.max(2);
+        if bracket.is_none() && o.len() > n {
+            // progress is a point closer than the best before it by two standard errors of a mean
+            let var = runs
+                .replicates
+                .iter()
+                .map(|r| mean_sd(r).1.powi(2) / r.len() as f64)
+                .sum::<f64>()
+                / runs.replicates.len() as f64;
+            let margin = 2.0 * var.sqrt();
+            let best_before = (0..o.len() - n).map(miss).fold(f64::INFINITY, f64::min);
+            if (o.len() - n..o.len()).all(|i| miss(i) >= best_before - margin) {
+                notes.push(format!(
+                    "the path stalled: {n} successive points came no closer to the target than an earlier one by {margin:.3} (two standard errors): the lead factor's effect has saturated; a path led by other factors may reach it (--factors)"
+                ));
+                break;
+            }
+        }
     }
     let crossing: Vec<f64> = match bracket {
         Some((a, c)) => {
@@ -849,8 +878,27 @@ where
     };
 
     // 2. significant factors
-    let (selected, sel_notes) = select_factors(&screening_fit, &config.selection);
+    let (mut selected, sel_notes) = select_factors(&screening_fit, &config.selection);
     notes.extend(sel_notes);
+    if let Some(forced) = &config.factors_to_calibrate {
+        if forced.len() < 3 || forced.iter().any(|f| !names.contains(f)) {
+            return Err(Error::OutOfRange {
+                field: "factors to calibrate".into(),
+                value: forced.join(","),
+                range: format!("3 or more of {}", names.join(", ")),
+            });
+        }
+        notes.push(format!(
+            "calibrating {} as asked (the screening's own choice: {})",
+            forced.join(", "),
+            selected.join(", ")
+        ));
+        selected = names
+            .iter()
+            .filter(|n| forced.contains(n))
+            .cloned()
+            .collect();
+    }
     let sel: Vec<&FactorSpec> = selected
         .iter()
         .map(|n| {
@@ -1238,6 +1286,39 @@ mod tests {
             std::fs::remove_dir_all(&dir).ok();
         }
         std::fs::remove_dir_all(&reference_dir).ok();
+    }
+
+    #[test]
+    fn a_saturating_response_stalls_the_path_and_the_design_is_recentred_once() {
+        let dir = temp("chain-stall");
+        // the response saturates at 22.5 deg: the target cannot be reached
+        let sat = |_: Stage, p: &Point, _: u32, seed: u64| -> Result<Response> {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let (e, g, h) = (coded(p, "E"), coded(p, "G"), coded(p, "H"));
+            let y = 21.0 + 1.5 * (2.0 * e + 0.3 * g + 0.2 * h).tanh() + rng.gen_range(-0.1..0.1);
+            Ok(Response::from([("angle_deg".to_string(), y)]))
+        };
+        let r = run(&dir, sat).unwrap();
+        assert!(r.path.bracket.is_none());
+        assert!(
+            r.notes.iter().any(|n| n.contains("stalled")),
+            "{:?}",
+            r.notes
+        );
+        assert!(
+            r.path.runs.points.len() < PathRule::default().max_points,
+            "{}",
+            r.path.runs.points.len()
+        );
+        assert!(r.first_bbd.is_some(), "re-centred once: {:?}", r.notes);
+        assert!(!r.solution.reachable && r.bootstrap.is_none());
+        assert!(
+            r.notes.iter().any(|n| n.contains("not reached")),
+            "{:?}",
+            r.notes
+        );
+        assert_eq!(rows(&dir, Stage::BoxBehnkenRecentred).len(), 51);
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -428,7 +428,10 @@ pub fn path_chart(r: &ChainResult, cfg: &ChainConfig) -> Chart {
             "path index (steps of {:.3} coded units of {})",
             p.step, p.lead
         ))
-        .y_label(format!("{} (mean ± sd of replicates)", cfg.response));
+        .y_label(format!(
+            "angle of repose (deg), mean ± sd of {} piles",
+            cfg.replicates
+        ));
     let mut pts: Vec<(f64, f64)> = vec![];
     for i in 0..p.index.len() {
         let x = f64::from(p.index[i]);
@@ -477,8 +480,8 @@ pub fn path_chart(r: &ChainResult, cfg: &ChainConfig) -> Chart {
 pub fn verification_chart(r: &ChainResult, cfg: &ChainConfig, clump_label: &str) -> Chart {
     let mut c = Chart::new(560, 380)
         .title("Verification at the calibrated optimum (fresh seeds)")
-        .x_label("replicate pile")
-        .y_label(format!("{} (deg)", cfg.response));
+        .x_label("replicate pile (the mean with its 95 % interval after each set)")
+        .y_label("angle of repose (deg)");
     let sets: Vec<(&[f64], String, usize)> = [
         (
             r.verification.as_slice(),
@@ -515,6 +518,7 @@ pub fn verification_chart(r: &ChainResult, cfg: &ChainConfig, clump_label: &str)
         });
         x0 = xm + 1.0;
     }
+    c = c.x_range(0.0, x0);
     c.push(Mark::HLine {
         y: cfg.target,
         style: Style::css("#d62728")
@@ -712,7 +716,16 @@ pub fn write_report(
     figures.push(pareto);
     for (a, b) in pairs(r.selected.len()) {
         let name = format!("contour_{}_{}.svg", r.selected[a], r.selected[b]);
-        let chart = contour_chart(
+        let label = |i: usize| {
+            let n = &r.selected[i];
+            let d = cfg
+                .factors
+                .iter()
+                .find(|f| &f.name == n)
+                .map_or("", |f| f.description.as_str());
+            format!("{n}: {}", d.replace('_', " "))
+        };
+        let mut chart = contour_chart(
             &r.surface,
             &r.coding,
             (a, b),
@@ -720,7 +733,10 @@ pub fn write_report(
             Some(cfg.target),
             &r.bbd.coded,
             Some(&r.optimum_coded),
-        );
+        )
+        .x_label(label(a))
+        .y_label(label(b));
+        chart.title = chart.title.replace("angle_deg", "angle of repose (deg)");
         write_atomic(&dir.join(&name), &chart.to_svg())?;
         figures.push(name);
     }
