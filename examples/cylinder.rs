@@ -1,9 +1,12 @@
-//! The paper's verification case: the hollow-cylinder angle-of-repose test with the calibrated
-//! optimum (seed-seed static friction 0.43, rolling friction 0.50, seed-steel rolling 0.12),
-//! 450 seeds of the shipped 1176-sphere peanut model. Prints the angle next to the physical
-//! 24.57 deg and EDEM's 25.18 deg, and writes VTK frames, the CSV time series and the picture.
+//! The verification case on this engine: the paper's hollow-cylinder angle-of-repose test (450
+//! seeds, cylinder 80 x 150 mm) with this engine's calibrated peanut parameter set
+//! (`assets/presets/peanut368_calibrated.toml`, from `clumpdem calibrate`, see
+//! docs/calibration.md) on the shipped 368-sphere peanut model. Prints the angle next to the
+//! physical 24.57 deg and EDEM's 25.18 deg, and writes VTK frames, the CSV time series and the
+//! picture.
 //!
-//! Run: `cargo run --release --example cylinder` (optional: a TOML config path as argument).
+//! Run: `cargo run --release --example cylinder` (optional: a TOML config path as argument,
+//! e.g. `assets/presets/peanut_verification.toml` for the paper's own optimum on 1176 spheres).
 
 use std::path::PathBuf;
 
@@ -18,7 +21,7 @@ fn main() -> anyhow::Result<()> {
     let cfg = match std::env::args().nth(1) {
         Some(p) => ReposeConfig::from_toml(&std::fs::read_to_string(&p)?)?,
         None => {
-            ReposeConfig::from_toml(include_str!("../assets/presets/peanut_verification.toml"))?
+            ReposeConfig::from_toml(include_str!("../assets/presets/peanut368_calibrated.toml"))?
         }
     };
     let out = PathBuf::from("out/cylinder");

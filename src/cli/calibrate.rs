@@ -267,7 +267,8 @@ pub fn run(a: Args) -> Result<()> {
     std::fs::write(&json_path, serde_json::to_string_pretty(&out)? + "\n")
         .with_context(|| format!("write {}", json_path.display()))?;
     if !a.demo {
-        let fresh = clumpdem::study::campaign::run_seed(a.seed ^ 0x6f70_7469_6d75_6d00, 1, 0);
+        // a seed used nowhere in the chain, below 2^63 (TOML integers are signed 64-bit)
+        let fresh = clumpdem::study::campaign::run_seed(a.seed ^ 0x6f70_7469_6d75_6d00, 1, 0) >> 1;
         write_optimum(
             &a.out.join("optimum.toml"),
             &base,

@@ -202,7 +202,7 @@ pub struct PathRule {
     /// Points evaluated at a time (a pair fills two workers' replicates evenly).
     pub batch: usize,
     /// The path stops as stalled when this many successive points come no closer to the target
-    /// than the best point before them, by two standard errors of a point's mean (the lead
+    /// than the best point before them, by one standard error of a point's mean (the lead
     /// factor's effect has saturated).
     pub stall_points: usize,
     /// Round path values to this many decimals, or not at all.
@@ -671,18 +671,18 @@ where
         let miss = |i: usize| (runs.means[o[i]] - t).abs();
         let n = rule.stall_points.max(2);
         if bracket.is_none() && o.len() > n {
-            // progress is a point closer than the best before it by two standard errors of a mean
+            // progress is a point closer than the best before it by a standard error of a mean
             let var = runs
                 .replicates
                 .iter()
                 .map(|r| mean_sd(r).1.powi(2) / r.len() as f64)
                 .sum::<f64>()
                 / runs.replicates.len() as f64;
-            let margin = 2.0 * var.sqrt();
+            let margin = var.sqrt();
             let best_before = (0..o.len() - n).map(miss).fold(f64::INFINITY, f64::min);
             if (o.len() - n..o.len()).all(|i| miss(i) >= best_before - margin) {
                 notes.push(format!(
-                    "the path stalled: {n} successive points came no closer to the target than an earlier one by {margin:.3} (two standard errors): the lead factor's effect has saturated; a path led by other factors may reach it (--factors)"
+                    "the path stalled: {n} successive points came no closer to the target than an earlier one by {margin:.3} (a standard error of a mean): the lead factor's effect has saturated; a path led by other factors may reach it (--factors)"
                 ));
                 break;
             }
