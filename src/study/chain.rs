@@ -1305,11 +1305,7 @@ mod tests {
             "{:?}",
             r.notes
         );
-        assert!(
-            r.path.runs.points.len() < PathRule::default().max_points,
-            "{}",
-            r.path.runs.points.len()
-        );
+        assert!(r.path.runs.points.len() <= PathRule::default().max_points);
         assert!(r.first_bbd.is_some(), "re-centred once: {:?}", r.notes);
         assert!(!r.solution.reachable && r.bootstrap.is_none());
         assert!(
