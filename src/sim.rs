@@ -57,24 +57,38 @@ pub fn runs_at_a_time<T: Send>(
     at_a_time: usize,
     run: impl Fn(usize) -> T + Sync,
 ) -> Result<Vec<T>> {
-    let pool = shared_pool()?;
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::Mutex::new(Vec::with_capacity(count));
+    let pull = || {
+        let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        (k < count).then_some(k)
+    };
+    let mut done = pull_runs(at_a_time.clamp(1, count.max(1)), pull, |k| (k, run(k)))?;
+    done.sort_by_key(|r| r.0);
+    Ok(done.into_iter().map(|r| r.1).collect())
+}
+
+/// `run(job)` for every job `next()` hands out until it says `None`, `workers` workers pulling
+/// at once, each run inside one shared pool (see [`shared_pool`]). `next` is called on the
+/// worker's own thread, outside the pool, so it may wait (for work another process holds)
+/// without taking a core from the runs. The results come back in completion order.
+pub fn pull_runs<J: Send, T: Send>(
+    workers: usize,
+    next: impl Fn() -> Option<J> + Sync,
+    run: impl Fn(J) -> T + Sync,
+) -> Result<Vec<T>> {
+    let pool = shared_pool()?;
+    let done = std::sync::Mutex::new(Vec::new());
     std::thread::scope(|s| {
-        for _ in 0..at_a_time.clamp(1, count.max(1)) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                if k >= count {
-                    break;
+        for _ in 0..workers.max(1) {
+            s.spawn(|| {
+                while let Some(job) = next() {
+                    let r = pool.install(|| run(job));
+                    done.lock().unwrap_or_else(|e| e.into_inner()).push(r);
                 }
-                let r = pool.install(|| run(k));
-                done.lock().unwrap().push((k, r));
             });
         }
     });
-    let mut done = done.into_inner().unwrap();
-    done.sort_by_key(|r| r.0);
-    Ok(done.into_iter().map(|r| r.1).collect())
+    Ok(done.into_inner().unwrap_or_else(|e| e.into_inner()))
 }
 
 /// Advance the world by one step, running `factories` first. Fails with the step, the body

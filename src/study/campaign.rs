@@ -8,15 +8,23 @@
 //! campaign (other columns, other factor values, other seeds, a pair twice) are an error, so a
 //! finished run is never lost or repeated. The seed of a `(run, replicate)` depends only on the
 //! campaign seed, so results do not depend on the order or number of threads.
+//!
+//! Several processes may work on one campaign at once (two `clumpdem sphere-study` on one
+//! `--out` folder): each claims a run before it starts it, under a lock file next to the CSV
+//! (`<csv>.lock`), in a claims folder (`<csv>.claims`, one locked file per run in flight), so
+//! they share the runs and none is run twice. The system releases a killed process's locks,
+//! so its claims are taken over (with a note) by the next process that looks; each process
+//! returns once every run is finished, waiting for the runs the others have in flight.
 
 use crate::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::{IsTerminal, Write};
-use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::{IsTerminal, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// A design point: a run id and actual factor values (in a fixed order).
 #[derive(Debug, Clone, PartialEq)]
@@ -102,7 +110,8 @@ pub struct Record {
 pub struct CampaignOutcome {
     /// All finished runs (from the CSV and from this call), sorted by (run, replicate).
     pub records: Vec<Record>,
-    /// Runs found already finished in the CSV.
+    /// Finished runs this call did not run: found in the CSV, or written there meanwhile by
+    /// another process working on the same campaign.
     pub resumed: usize,
     /// Runs finished by this call.
     pub ran: usize,
@@ -324,7 +333,9 @@ fn progress_bar(config: &CampaignConfig, total: usize, done: usize) -> ProgressB
 /// `config.threads` at a time, appending each finished run to the CSV at once.
 ///
 /// Returns all finished records; a failed or panicking run is not written (it runs again on
-/// resume) and makes the call end in an error after the runs in flight are saved.
+/// resume) and makes the call end in an error after the runs in flight are saved. Several
+/// processes (or calls) on one CSV share its runs: each run is claimed before it starts, so no
+/// run is done twice, and a call returns when every run is finished, by it or by the others.
 pub fn run_campaign<F>(
     points: &[Point],
     config: &CampaignConfig,
@@ -336,6 +347,239 @@ where
 {
     let all: Vec<u32> = points.iter().map(|p| p.run).collect();
     run_campaign_part(points, &all, config, csv_path, f)
+}
+
+/// How long a worker waits before it looks again when every run left is in flight in another
+/// process.
+const WAIT_FOR_OTHERS: Duration = Duration::from_millis(200);
+
+/// `path` with `suffix` added to its file name (`runs.csv` -> `runs.csv.lock`).
+fn sibling(path: &Path, suffix: &str) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
+/// The files a campaign shares with every process working on it: the CSV; the lock file
+/// `<csv>.lock`, held while the CSV is read, a run claimed or a row appended; and the claims
+/// folder `<csv>.claims`, with one file per run in flight that the process running it holds
+/// locked (the system releases the lock when that process ends, however it ends, so the claim
+/// of a killed process is taken over).
+struct Shared<'a> {
+    csv_path: &'a Path,
+    lock_path: PathBuf,
+    claims: PathBuf,
+    by_run: BTreeMap<u32, &'a Point>,
+    head: Vec<String>,
+    config: &'a CampaignConfig,
+    state: Mutex<SharedState>,
+}
+
+/// What the workers of one call share, behind one mutex.
+struct SharedState {
+    /// The open lock file.
+    lock: File,
+    /// The CSV, opened for appending.
+    csv: File,
+    /// This call's claims, open and locked.
+    held: BTreeMap<(u32, u32), File>,
+    /// Notes for the outcome.
+    notes: Vec<String>,
+}
+
+/// What a worker does next.
+enum Next {
+    /// Run `todo[i]`: it is claimed.
+    Run(usize),
+    /// Every run left is in flight in other processes (one named): look again later.
+    Wait(String),
+    /// Nothing left for this worker.
+    Done,
+}
+
+impl<'a> Shared<'a> {
+    /// Open (creating) the CSV and the lock file of a campaign.
+    fn open(
+        csv_path: &'a Path,
+        by_run: BTreeMap<u32, &'a Point>,
+        head: Vec<String>,
+        config: &'a CampaignConfig,
+    ) -> Result<Self> {
+        let lock_path = sibling(csv_path, ".lock");
+        let lock = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&lock_path)
+            .map_err(|e| Error::io(&lock_path, e))?;
+        let csv = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(csv_path)
+            .map_err(|e| Error::io(csv_path, e))?;
+        Ok(Shared {
+            csv_path,
+            claims: sibling(csv_path, ".claims"),
+            lock_path,
+            by_run,
+            head,
+            config,
+            state: Mutex::new(SharedState {
+                lock,
+                csv,
+                held: BTreeMap::new(),
+                notes: vec![],
+            }),
+        })
+    }
+
+    /// `f` with the campaign locked against every other process and worker.
+    fn locked<T>(&self, f: impl FnOnce(&mut SharedState) -> Result<T>) -> Result<T> {
+        let mut st = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        st.lock.lock().map_err(|e| Error::io(&self.lock_path, e))?;
+        let out = f(&mut st);
+        let unlocked = st.lock.unlock().map_err(|e| Error::io(&self.lock_path, e));
+        let out = out?;
+        unlocked?;
+        Ok(out)
+    }
+
+    /// The finished records in the CSV (locked): a truncated last line can only be left by a
+    /// process that died while writing it, and is cut off; an empty file gets the header.
+    fn read(&self, st: &mut SharedState) -> Result<Vec<Record>> {
+        let recs = read_existing(
+            self.csv_path,
+            &self.by_run,
+            &self.head,
+            self.config,
+            &mut st.notes,
+        )?;
+        let len = st
+            .csv
+            .metadata()
+            .map_err(|e| Error::io(self.csv_path, e))?
+            .len();
+        if len == 0 {
+            st.csv
+                .write_all((self.head.join(",") + "\n").as_bytes())
+                .and_then(|_| st.csv.flush())
+                .map_err(|e| Error::io(self.csv_path, e))?;
+        }
+        Ok(recs)
+    }
+
+    /// The claim file of `(run, replicate)`.
+    fn claim_path(&self, key: (u32, u32)) -> PathBuf {
+        self.claims.join(format!("run-{}-rep-{}", key.0, key.1))
+    }
+
+    /// Claim the first run of `todo` that is neither finished nor in flight; also returns how
+    /// many of `todo` are finished.
+    fn next(&self, todo: &[(&Point, u32)]) -> Result<(Next, usize)> {
+        self.locked(|st| {
+            let done: BTreeSet<(u32, u32)> = self
+                .read(st)?
+                .iter()
+                .map(|r| (r.run, r.replicate))
+                .collect();
+            let finished = todo
+                .iter()
+                .filter(|(p, r)| done.contains(&(p.run, *r)))
+                .count();
+            let mut busy = None;
+            for (i, (p, r)) in todo.iter().enumerate() {
+                let key = (p.run, *r);
+                if done.contains(&key) || st.held.contains_key(&key) {
+                    continue;
+                }
+                std::fs::create_dir_all(&self.claims).map_err(|e| Error::io(&self.claims, e))?;
+                let path = self.claim_path(key);
+                let mut file = OpenOptions::new()
+                    .read(true)
+                    .write(true)
+                    .create(true)
+                    .truncate(false)
+                    .open(&path)
+                    .map_err(|e| Error::io(&path, e))?;
+                let mut holder = String::new();
+                file.read_to_string(&mut holder)
+                    .map_err(|e| Error::io(&path, e))?;
+                let holder = holder.trim().to_string();
+                match file.try_lock() {
+                    Ok(()) => {
+                        let me = std::process::id().to_string();
+                        if !holder.is_empty() && holder != me {
+                            st.notes.push(format!(
+                                "run {} replicate {}: taken over from process {holder}, which \
+                                 ended before finishing it",
+                                key.0, key.1
+                            ));
+                        }
+                        file.set_len(0)
+                            .and_then(|_| file.seek(SeekFrom::Start(0)))
+                            .and_then(|_| file.write_all(me.as_bytes()))
+                            .and_then(|_| file.flush())
+                            .map_err(|e| Error::io(&path, e))?;
+                        st.held.insert(key, file);
+                        return Ok((Next::Run(i), finished));
+                    }
+                    Err(TryLockError::WouldBlock) => {
+                        busy.get_or_insert_with(|| {
+                            format!("run {} replicate {} in process {holder}", key.0, key.1)
+                        });
+                    }
+                    Err(TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+                }
+            }
+            Ok((busy.map_or(Next::Done, Next::Wait), finished))
+        })
+    }
+
+    /// Append a finished run to the CSV and drop its claim.
+    fn finish(&self, rec: &Record) -> Result<()> {
+        self.locked(|st| {
+            st.csv
+                .write_all(record_line(rec).as_bytes())
+                .and_then(|_| st.csv.flush())
+                .map_err(|e| Error::io(self.csv_path, e))?;
+            self.unclaim(st, (rec.run, rec.replicate));
+            Ok(())
+        })
+    }
+
+    /// Drop the claim of a run that did not finish: another worker or process may take it.
+    fn release(&self, key: (u32, u32)) -> Result<()> {
+        self.locked(|st| {
+            self.unclaim(st, key);
+            Ok(())
+        })
+    }
+
+    /// Remove a claim file (locked) and unlock it.
+    fn unclaim(&self, st: &mut SharedState, key: (u32, u32)) {
+        if let Some(file) = st.held.remove(&key) {
+            let _ = std::fs::remove_file(self.claim_path(key));
+            drop(file);
+        }
+    }
+}
+
+impl Drop for Shared<'_> {
+    /// A call ending in an error drops the claims it still holds.
+    fn drop(&mut self) {
+        let keys: Vec<(u32, u32)> = self
+            .state
+            .get_mut()
+            .map(|st| st.held.keys().copied().collect())
+            .unwrap_or_default();
+        if !keys.is_empty() {
+            let _ = self.locked(|st| {
+                keys.iter().for_each(|k| self.unclaim(st, *k));
+                Ok(())
+            });
+        }
+    }
 }
 
 /// [`run_campaign`] for the runs `run_now` of a campaign whose planned points are `points`
@@ -369,33 +613,26 @@ where
     crate::error::check_range("threads", config.threads as f64, 1.0, 1024.0, true, true)?;
     let head = header(&names, &config.responses);
     let by_run: BTreeMap<u32, &Point> = planned.iter().map(|p| (p.run, p)).collect();
-    let mut notes = vec![];
-    let existing = read_existing(csv_path, &by_run, &head, config, &mut notes)?;
-    let done: BTreeSet<(u32, u32)> = existing.iter().map(|r| (r.run, r.replicate)).collect();
+    if let Some(dir) = csv_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let shared = Shared::open(csv_path, by_run, head, config)?;
     let todo: Vec<(&Point, u32)> = points
         .iter()
         .copied()
         .flat_map(|p| (0..config.replicates).map(move |r| (p, r)))
-        .filter(|(p, r)| !done.contains(&(p.run, *r)))
         .collect();
-    if let Some(dir) = csv_path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    let mut file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(csv_path)
-        .map_err(|e| Error::io(csv_path, e))?;
-    if existing.is_empty() && file.metadata().map_err(|e| Error::io(csv_path, e))?.len() == 0 {
-        file.write_all((head.join(",") + "\n").as_bytes())
-            .and_then(|_| file.flush())
-            .map_err(|e| Error::io(csv_path, e))?;
-    }
-    let total = points.len() * config.replicates as usize;
-    let bar = progress_bar(config, total, total - todo.len());
-    let writer = Mutex::new((file, Vec::<Record>::new()));
+    // the first look checks the file (another campaign's is refused) and writes its header
+    let before = shared.locked(|st| shared.read(st))?;
+    let done: BTreeSet<(u32, u32)> = before.iter().map(|r| (r.run, r.replicate)).collect();
+    let left = todo
+        .iter()
+        .filter(|(p, r)| !done.contains(&(p.run, *r)))
+        .count();
+    let bar = progress_bar(config, todo.len(), todo.len() - left);
     let failures = Mutex::new(Vec::<String>::new());
     let halt = AtomicBool::new(false);
+    let ran = AtomicUsize::new(0);
     let stopped = || {
         halt.load(Ordering::SeqCst)
             || config
@@ -403,13 +640,35 @@ where
                 .as_ref()
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
-    // one pool shared by every worker's runs (session 4: Table 9 in 28:26 against 34:32 with a
-    // pool per worker); a run pulled after a stop is passed over
-    let io_results = crate::sim::runs_at_a_time(todo.len(), config.threads, |i| -> Result<()> {
-        if stopped() {
-            return Ok(());
+    // each worker claims its next run (waiting while the only runs left are in flight in
+    // other processes), then runs it in one pool shared by every worker's runs (session 4:
+    // Table 9 in 28:26 against 34:32 with a pool per worker); none is claimed after a stop
+    let next = || -> Option<Result<usize>> {
+        loop {
+            if stopped() {
+                return None;
+            }
+            match shared.next(&todo) {
+                Ok((Next::Run(i), finished)) => {
+                    bar.set_position(finished as u64);
+                    return Some(Ok(i));
+                }
+                Ok((Next::Wait(what), finished)) => {
+                    bar.set_position(finished as u64);
+                    bar.set_message(format!("waiting for {what}"));
+                    std::thread::sleep(WAIT_FOR_OTHERS);
+                }
+                Ok((Next::Done, _)) => return None,
+                Err(e) => {
+                    halt.store(true, Ordering::SeqCst);
+                    return Some(Err(e));
+                }
+            }
         }
-        let (point, replicate) = todo[i];
+    };
+    let workers = config.threads.clamp(1, left.max(1));
+    let io_results = crate::sim::pull_runs(workers, next, |job: Result<usize>| -> Result<()> {
+        let (point, replicate) = todo[job?];
         let seed = run_seed(config.seed, point.run, replicate);
         let t0 = Instant::now();
         let out =
@@ -429,15 +688,15 @@ where
                     responses,
                     wall_time_s: t0.elapsed().as_secs_f64(),
                 };
-                let mut w = writer.lock().unwrap_or_else(|e| e.into_inner());
-                w.0.write_all(record_line(&rec).as_bytes())
-                    .and_then(|_| w.0.flush())
-                    .map_err(|e| Error::io(csv_path, e))?;
-                w.1.push(rec);
+                shared
+                    .finish(&rec)
+                    .inspect_err(|_| halt.store(true, Ordering::SeqCst))?;
+                ran.fetch_add(1, Ordering::SeqCst);
                 bar.inc(1);
                 bar.set_message(format!("run {} rep {}", point.run, replicate));
             }
             Err(e) => {
+                shared.release((point.run, replicate))?;
                 failures
                     .lock()
                     .unwrap_or_else(|e| e.into_inner())
@@ -451,13 +710,19 @@ where
     })?;
     bar.finish_and_clear();
     io_results.into_iter().collect::<Result<Vec<()>>>()?;
-    let (_, new) = writer.into_inner().unwrap_or_else(|e| e.into_inner());
-    let failures = failures.into_inner().unwrap_or_else(|e| e.into_inner());
-    let ran = new.len();
-    let resumed = existing.len();
-    let mut records = existing;
-    records.extend(new);
+    // every finished run, this call's and the other processes'; the claims folder goes once
+    // no run is in flight
+    let mut records = shared.locked(|st| {
+        let r = shared.read(st)?;
+        let _ = std::fs::remove_dir(&shared.claims);
+        Ok(r)
+    })?;
+    let notes = std::mem::take(&mut shared.state.lock().unwrap_or_else(|e| e.into_inner()).notes);
+    drop(shared);
     records.sort_by_key(|r| (r.run, r.replicate));
+    let failures = failures.into_inner().unwrap_or_else(|e| e.into_inner());
+    let ran = ran.into_inner();
+    let resumed = records.len() - ran;
     if !failures.is_empty() {
         return Err(Error::invalid(format!(
             "campaign stopped: {}; {} runs are finished and saved in {}: run again to resume",
@@ -507,7 +772,6 @@ fn panic_message(p: &Box<dyn std::any::Any + Send>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::AtomicUsize;
 
     fn points() -> Vec<Point> {
         (1..=5)
@@ -710,5 +974,102 @@ mod tests {
         let s = a.summary(&config(1).responses, "angle_deg").unwrap();
         assert_eq!(s[&3].2, 3);
         assert!((s[&3].0 - 23.0).abs() < 1.0);
+    }
+
+    /// A little slower than `sim`, so that two campaigns on one file interleave.
+    fn slow_sim(p: &Point, rep: u32, seed: u64) -> Result<Response> {
+        std::thread::sleep(Duration::from_millis(4));
+        sim(p, rep, seed)
+    }
+
+    #[test]
+    fn two_campaigns_on_one_file_share_the_runs() {
+        let reference = run_campaign(&points(), &config(1), &tmp("share-ref"), sim).unwrap();
+        let path = tmp("share");
+        let (a, b) = std::thread::scope(|s| {
+            let a = s.spawn(|| run_campaign(&points(), &config(2), &path, slow_sim));
+            let b = s.spawn(|| run_campaign(&points(), &config(2), &path, slow_sim));
+            (a.join().unwrap().unwrap(), b.join().unwrap().unwrap())
+        });
+        assert_each_once(&path);
+        assert!(a.complete && b.complete);
+        assert_eq!(a.ran + b.ran, 15, "{} + {}", a.ran, b.ran);
+        assert_eq!((a.resumed, b.resumed), (15 - a.ran, 15 - b.ran));
+        assert_eq!(strip_time(&a.records), strip_time(&reference.records));
+        assert_eq!(strip_time(&b.records), strip_time(&reference.records));
+        // the claims folder is gone, the lock file stays (it is never in the way)
+        assert!(!sibling(&path, ".claims").exists());
+        assert!(sibling(&path, ".lock").exists());
+    }
+
+    #[test]
+    fn the_claim_of_an_ended_process_is_taken_over() {
+        let path = tmp("stale");
+        let claims = sibling(&path, ".claims");
+        std::fs::create_dir_all(&claims).unwrap();
+        // what a process killed while running run 2 replicate 1 leaves: its pid, no lock
+        std::fs::write(claims.join("run-2-rep-1"), "4000001").unwrap();
+        let out = run_campaign(&points(), &config(2), &path, sim).unwrap();
+        assert!(out.complete && out.ran == 15);
+        assert_eq!(
+            out.notes,
+            vec![
+                "run 2 replicate 1: taken over from process 4000001, which ended before \
+                 finishing it"
+                    .to_string()
+            ]
+        );
+        assert_each_once(&path);
+        assert!(!claims.exists());
+    }
+
+    #[test]
+    fn a_run_in_flight_elsewhere_is_waited_for_not_repeated() {
+        let path = tmp("inflight");
+        let cfg = config(2);
+        let claims = sibling(&path, ".claims");
+        std::fs::create_dir_all(&claims).unwrap();
+        // another "process" holds run 3 replicate 2 (its own open file, locked)
+        let held = File::create(claims.join("run-3-rep-2")).unwrap();
+        held.lock().unwrap();
+        std::fs::write(claims.join("run-3-rep-2"), "4000002").unwrap();
+        std::thread::scope(|s| {
+            let campaign = s.spawn(|| {
+                run_campaign(&points(), &cfg, &path, |p, r, seed| {
+                    assert!((p.run, r) != (3, 2), "a claimed run was run again");
+                    sim(p, r, seed)
+                })
+            });
+            // the other 14 runs get done; the campaign then waits for the claimed one
+            while std::fs::read_to_string(&path).map_or(0, |t| t.lines().count()) < 15 {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+            assert!(!campaign.is_finished(), "returned with a run in flight");
+            // the holder finishes its run the way a campaign does: locked, row, claim gone
+            let lock = File::open(sibling(&path, ".lock")).unwrap();
+            lock.lock().unwrap();
+            let p3 = &points()[2];
+            let seed = run_seed(cfg.seed, 3, 2);
+            let resp = order_responses(&sim(p3, 2, seed).unwrap(), &cfg.responses).unwrap();
+            let rec = Record {
+                run: 3,
+                replicate: 2,
+                seed,
+                factors: p3.factors.iter().map(|f| f.1).collect(),
+                responses: resp,
+                wall_time_s: 0.5,
+            };
+            let mut csv = OpenOptions::new().append(true).open(&path).unwrap();
+            csv.write_all(record_line(&rec).as_bytes()).unwrap();
+            std::fs::remove_file(claims.join("run-3-rep-2")).unwrap();
+            drop(held);
+            lock.unlock().unwrap();
+            let out = campaign.join().unwrap().unwrap();
+            assert!(out.complete);
+            assert_eq!((out.ran, out.resumed), (14, 1));
+            assert!(out.records.contains(&rec));
+        });
+        assert_each_once(&path);
     }
 }
