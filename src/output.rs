@@ -9,11 +9,10 @@ use crate::error::{Error, Result};
 use crate::world::{WallShape, World};
 use crate::Vec3;
 
-/// Write `text` to `path` atomically (temporary file then rename): nothing half-written.
+/// Write `bytes` to `path` atomically (a temporary file of this process, then a rename):
+/// nothing half-written, even with another process writing the same file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("part");
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::clump::io::write_atomic(path, bytes)
 }
 
 /// Legacy-VTK binary writer (big-endian, as the format requires).

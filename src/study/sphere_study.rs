@@ -47,8 +47,10 @@ pub struct SphereStudyRow {
 
 const RESPONSES: [&str; 4] = ["angle_deg", "run_wall_s", "steps", "time_step_s"];
 
-/// Run the study into `out_dir` (campaign CSV `runs.csv`, resumable; `sphere_study.csv`,
-/// `sphere_study.md`, `sphere_study.svg`).
+/// Run the study into `out_dir` (campaign CSV `runs.csv`, resumable, shared by processes
+/// started on the same folder; `sphere_study.csv`, `sphere_study.md`, `sphere_study.svg`).
+/// The counts are spheres per seed of the peanut model, or of the coarse chain when the
+/// config's clump is a chain (`[clump] kind = "chain"`: a cheap study).
 pub fn sphere_study(
     cfg: &ReposeConfig,
     counts: &[usize],
@@ -71,8 +73,10 @@ pub fn sphere_study(
     };
     let outcome = run_campaign(&points, &cc, &out_dir.join("runs.csv"), |p, _rep, seed| {
         let mut c = cfg.clone();
-        c.clump = ClumpSource::Peanut {
-            spheres: p.get("spheres").unwrap_or(0.0) as usize,
+        let spheres = p.get("spheres").unwrap_or(0.0) as usize;
+        c.clump = match cfg.clump {
+            ClumpSource::Chain { .. } => ClumpSource::Chain { spheres },
+            _ => ClumpSource::Peanut { spheres },
         };
         c.seed = seed;
         let clump = load_clump(&c)?;
@@ -119,14 +123,15 @@ pub fn sphere_study(
     Ok(rows)
 }
 
-/// Write the summary CSV, the Markdown table next to the paper's, and the plot.
+/// Write the summary CSV, the Markdown table next to the paper's, and the plot (each file
+/// whole: two processes that shared the campaign both write them).
 fn write_outputs(rows: &[SphereStudyRow], dir: &Path) -> Result<()> {
-    let mut w = csv::Writer::from_path(dir.join("sphere_study.csv"))
-        .map_err(|e| Error::invalid(e.to_string()))?;
+    let mut w = csv::Writer::from_writer(vec![]);
     for r in rows {
         w.serialize(r).map_err(|e| Error::invalid(e.to_string()))?;
     }
-    w.flush().map_err(|e| Error::io(dir, e))?;
+    let table = w.into_inner().map_err(|e| Error::invalid(e.to_string()))?;
+    crate::output::write_atomic(&dir.join("sphere_study.csv"), &table)?;
     let opt = |x: Option<f64>, d: usize| x.map_or("-".to_string(), |v| format!("{v:.d$}"));
     let mut md = String::from("| spheres | angle (deg) | sd | reps | error vs 24.57 (%) | wall time per run (s) | steps | time step (s) | EDEM angle (deg) | EDEM time (min) |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
@@ -153,7 +158,7 @@ fn write_outputs(rows: &[SphereStudyRow], dir: &Path) -> Result<()> {
         .iter()
         .map(|t| ((t.0 as f64).log10(), t.2))
         .collect();
-    Chart::new(640, 420)
+    let chart = Chart::new(640, 420)
         .title("Angle of repose vs spheres per seed")
         .x_label("log10(spheres per seed)")
         .y_label("angle of repose (deg)")
@@ -166,6 +171,6 @@ fn write_outputs(rows: &[SphereStudyRow], dir: &Path) -> Result<()> {
         .with(Mark::line(
             vec![(2.5, PHYSICAL_ANGLE_DEG), (4.0, PHYSICAL_ANGLE_DEG)],
             Style::color(2).label("physical 24.57"),
-        ))
-        .save(dir.join("sphere_study.svg"))
+        ));
+    crate::output::write_atomic(&dir.join("sphere_study.svg"), chart.to_svg().as_bytes())
 }
