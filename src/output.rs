@@ -271,18 +271,36 @@ pub struct SeriesRow {
     pub wall_s: f64,
 }
 
+/// The columns of the time series, in order (the fields of [`SeriesRow`]).
+pub const SERIES_COLUMNS: [&str; 11] = [
+    "time_s",
+    "kinetic_energy_j",
+    "contacts",
+    "wall_contacts",
+    "max_overlap_m",
+    "seeds",
+    "sleeping",
+    "listed_pairs",
+    "blocks_built",
+    "steps",
+    "wall_s",
+];
+
 /// CSV time series, flushed row by row.
 pub struct TimeSeries {
     out: csv::Writer<std::fs::File>,
 }
 
 impl TimeSeries {
-    /// Create `path` with its header.
+    /// Create `path` with its header (written at once: a run that stops before its first row
+    /// still leaves a readable file).
     pub fn create(path: &Path) -> Result<Self> {
         let f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-        Ok(TimeSeries {
-            out: csv::Writer::from_writer(f),
-        })
+        let mut out = csv::WriterBuilder::new().has_headers(false).from_writer(f);
+        out.write_record(SERIES_COLUMNS)
+            .map_err(|e| Error::invalid(format!("time series: {e}")))?;
+        out.flush().map_err(|e| Error::io(path, e))?;
+        Ok(TimeSeries { out })
     }
 
     /// Append a row.
@@ -301,4 +319,31 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     let mut f = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     f.write_all(bytes).map_err(|e| Error::io(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The header written at creation is the one serde derives from the row's fields.
+    #[test]
+    fn series_columns_are_the_row_fields() {
+        let mut w = csv::Writer::from_writer(vec![]);
+        w.serialize(SeriesRow {
+            time_s: 0.0,
+            kinetic_energy_j: 0.0,
+            contacts: 0,
+            wall_contacts: 0,
+            max_overlap_m: 0.0,
+            seeds: 0,
+            sleeping: 0,
+            listed_pairs: 0,
+            blocks_built: 0,
+            steps: 0,
+            wall_s: 0.0,
+        })
+        .unwrap();
+        let text = String::from_utf8(w.into_inner().unwrap()).unwrap();
+        assert_eq!(text.lines().next().unwrap(), SERIES_COLUMNS.join(","));
+    }
 }
