@@ -12,6 +12,7 @@ mod stl;
 pub use ellipsoid::Ellipsoid;
 pub use mesh::{MeshShape, TriSurface};
 pub use peanut::{PeanutParams, ProfileBody};
+pub(crate) use stl::parse_stl;
 pub use stl::{read_stl, write_binary_stl};
 
 use crate::Vec3;

@@ -15,44 +15,63 @@ pub fn read_stl(path: &Path, unit: f64) -> Result<TriSurface> {
     let name = path.display();
     let tris =
         parse_stl(&bytes).map_err(|m| Error::invalid(format!("{name}: not an STL mesh: {m}")))?;
-    if tris.is_empty() {
-        return Err(Error::invalid(format!(
-            "{name}: not an STL mesh: no triangles"
-        )));
-    }
-    if let Some(i) = tris
-        .iter()
-        .position(|t| t.iter().any(|v| !v.iter().all(|x| x.is_finite())))
-    {
-        return Err(Error::invalid(format!(
-            "{name}: triangle {i} has a non-finite coordinate"
-        )));
-    }
     let mut s = weld(&tris);
     s.map_vertices(|v| v * unit);
     Ok(s)
 }
 
-/// Parse either flavour; binary when the size matches 84 + 50 n exactly and it does not start
-/// like an ASCII file with `facet` records.
-fn parse_stl(bytes: &[u8]) -> std::result::Result<Vec<[Vec3; 3]>, String> {
-    let binary_size = (bytes.len() >= 84)
-        .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize)
-        .map(|n| 84 + 50 * n == bytes.len())
-        .unwrap_or(false);
-    let looks_ascii = bytes.starts_with(b"solid")
-        && std::str::from_utf8(&bytes[..bytes.len().min(1000)])
-            .map(|s| s.contains("facet"))
-            .unwrap_or(false);
-    if binary_size && !looks_ascii {
-        Ok(parse_binary(bytes))
-    } else if bytes.starts_with(b"solid") || looks_ascii {
-        parse_ascii(bytes)
-    } else {
-        Err(format!(
-            "{} bytes, neither `solid ...` text nor 84 + 50 n bytes of binary",
-            bytes.len()
-        ))
+/// The triangles of an STL file's bytes, in file units; the error says what is wrong.
+///
+/// Text when it starts with `solid` and is text (UTF-8 without NUL bytes); binary when its size
+/// is 84 + 50 n for the count n in bytes 80..84. A file that is both (a binary header may
+/// start with `solid`, and a binary file of small numbers can be valid UTF-8) is read as text
+/// only if that gives triangles. A file with no triangles or a non-finite coordinate is
+/// refused.
+pub(crate) fn parse_stl(bytes: &[u8]) -> std::result::Result<Vec<[Vec3; 3]>, String> {
+    let len = bytes.len() as u64;
+    let count = (bytes.len() >= 84).then(|| {
+        u64::from(u32::from_le_bytes([
+            bytes[80], bytes[81], bytes[82], bytes[83],
+        ]))
+    });
+    let binary_size = count.is_some_and(|n| 84 + 50 * n == len);
+    let solid = bytes.starts_with(b"solid");
+    let text = std::str::from_utf8(bytes)
+        .ok()
+        .filter(|t| solid && !t.contains('\0'));
+    let tris = match (text.map(parse_ascii), binary_size) {
+        (Some(Ok(tris)), _) if !tris.is_empty() => tris,
+        (_, true) => parse_binary(bytes),
+        (Some(parsed), false) => parsed?,
+        (None, false) => return Err(neither(bytes.len(), count, solid)),
+    };
+    if tris.is_empty() {
+        return Err("no triangles".into());
+    }
+    if let Some(i) = tris
+        .iter()
+        .position(|t| t.iter().any(|v| !v.iter().all(|x| x.is_finite())))
+    {
+        return Err(format!("triangle {i} has a non-finite coordinate"));
+    }
+    Ok(tris)
+}
+
+/// Why a file of `len` bytes (with the binary count `count`, starting with `solid` or not) is
+/// neither flavour.
+fn neither(len: usize, count: Option<u64>, solid: bool) -> String {
+    match count {
+        Some(n) => format!(
+            "{}a binary STL of {n} triangles (the count in bytes 80..84) has {} bytes, this \
+             file {len}: truncated, or not an STL",
+            if solid {
+                "it starts with `solid` but is not text, and "
+            } else {
+                ""
+            },
+            84 + 50 * n
+        ),
+        None => format!("{len} bytes, neither `solid ...` text nor a binary STL (84 + 50 n bytes)"),
     }
 }
 
@@ -74,8 +93,7 @@ fn parse_binary(bytes: &[u8]) -> Vec<[Vec3; 3]> {
 }
 
 /// ASCII STL: `vertex x y z` lines, three per `facet`.
-fn parse_ascii(bytes: &[u8]) -> std::result::Result<Vec<[Vec3; 3]>, String> {
-    let text = std::str::from_utf8(bytes).map_err(|_| "text STL is not UTF-8".to_string())?;
+fn parse_ascii(text: &str) -> std::result::Result<Vec<[Vec3; 3]>, String> {
     let mut verts = Vec::new();
     for (ln, line) in text.lines().enumerate() {
         let mut it = line.split_whitespace();

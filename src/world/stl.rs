@@ -6,57 +6,12 @@ use rapier3d_f64::parry::shape::TriMesh;
 use crate::error::{Error, Result};
 use crate::Vec3;
 
-/// Read the triangles of an STL file (ASCII or binary), in file units.
+/// Read the triangles of an STL file (ASCII or binary), in file units (the same reader as
+/// [`crate::shape::read_stl`]; the error names the file and what is wrong).
 pub fn read_stl_triangles(path: &str) -> Result<Vec<[Vec3; 3]>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let bad = |why: &str| Error::invalid(format!("{path}: not a valid STL mesh ({why})"));
-    let is_binary = bytes.len() >= 84 && {
-        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        bytes.len() == 84 + 50 * n
-    };
-    let mut tris = Vec::new();
-    if is_binary {
-        let n = (bytes.len() - 84) / 50;
-        let f = |o: usize| {
-            f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64
-        };
-        for t in 0..n {
-            let o = 84 + 50 * t + 12;
-            let v = |k: usize| Vec3::new(f(o + 12 * k), f(o + 12 * k + 4), f(o + 12 * k + 8));
-            tris.push([v(0), v(1), v(2)]);
-        }
-    } else {
-        let text = std::str::from_utf8(&bytes).map_err(|_| bad("neither binary nor text"))?;
-        let mut verts = Vec::new();
-        for line in text.lines() {
-            let mut w = line.split_whitespace();
-            if w.next() == Some("vertex") {
-                let c: Vec<f64> = w
-                    .map(|s| s.parse::<f64>())
-                    .collect::<std::result::Result<_, _>>()
-                    .map_err(|_| bad("bad vertex"))?;
-                if c.len() != 3 {
-                    return Err(bad("vertex needs 3 coordinates"));
-                }
-                verts.push(Vec3::new(c[0], c[1], c[2]));
-            }
-        }
-        if verts.len() % 3 != 0 {
-            return Err(bad("vertex count not a multiple of 3"));
-        }
-        tris.extend(verts.chunks(3).map(|c| [c[0], c[1], c[2]]));
-    }
-    if tris.is_empty() {
-        return Err(bad("no triangles"));
-    }
-    if tris
-        .iter()
-        .flatten()
-        .any(|v| !v.iter().all(|x| x.is_finite()))
-    {
-        return Err(bad("non-finite coordinate"));
-    }
-    Ok(tris)
+    crate::shape::parse_stl(&bytes)
+        .map_err(|why| Error::invalid(format!("{path}: not a valid STL mesh ({why})")))
 }
 
 /// Build a `TriMesh` from triangles, merging identical vertices.
