@@ -170,7 +170,7 @@ impl SimulationConfig {
         if self.gravity.iter().any(|g| !g.is_finite()) {
             return Err(Error::invalid("gravity must be finite"));
         }
-        Ok(())
+        self.contact.validate("contact")
     }
 }
 

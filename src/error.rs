@@ -53,6 +53,16 @@ impl Error {
     }
 }
 
+/// The name of field `name` under `path` as a config writes it (`path.name`; `name` alone at
+/// the top level, where `path` is empty).
+pub fn field(path: &str, name: &str) -> String {
+    if path.is_empty() {
+        name.to_string()
+    } else {
+        format!("{path}.{name}")
+    }
+}
+
 /// Check `lo <= value <= hi` (bounds inclusive as flagged); name `field` in the error.
 pub fn check_range(
     field: &str,

@@ -7,7 +7,7 @@ use crate::clump::stiffness::{
     stiffest_pair_contact, stiffest_plate_contact, tangential_ratio, Probe,
 };
 use crate::contact::law;
-use crate::error::{check_non_negative, check_positive, check_range, Result};
+use crate::error::{check_non_negative, check_positive, check_range, field, Result};
 
 /// An elastic solid: density and elastic constants (the paper's intrinsic parameters).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -291,6 +291,24 @@ impl Default for TimeStepConfig {
     }
 }
 
+impl TimeStepConfig {
+    /// Check the fields the rule uses; errors name them under `path` (e.g. `time_step`).
+    pub fn validate(&self, path: &str) -> Result<()> {
+        check_positive(&field(path, "impact_speed"), self.impact_speed)?;
+        match self.rule {
+            TimeStepRule::Fixed => check_positive(&field(path, "fixed"), self.fixed),
+            _ => check_range(
+                &field(path, "fraction"),
+                self.fraction,
+                0.0,
+                1.0,
+                false,
+                true,
+            ),
+        }
+    }
+}
+
 /// Fraction of the clump's contact time (`clump::stiffness`) above which a step is refused
 /// (unless forced). Undamped Verlet is stable below 2/omega_max = 0.50 of that time; measured on
 /// the 450-seed pile (session 2), steps of 0.19-0.28 of it ran at 368-2823 spheres and 0.37
@@ -321,22 +339,13 @@ pub fn choose_time_step(
     m: &Material,
     youngs_eff: f64,
 ) -> Result<(f64, f64)> {
-    check_positive("time_step.impact_speed", cfg.impact_speed)?;
+    cfg.validate("time_step")?;
     let t_c = clump_contact_time(clump, m, youngs_eff, cfg.impact_speed);
     let stable = STABILITY_FRACTION * t_c;
     let dt = match cfg.rule {
-        TimeStepRule::Rayleigh => {
-            check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
-            cfg.fraction * rayleigh_time_step(clump.min_radius(), m)
-        }
-        TimeStepRule::ClumpHertz => {
-            check_range("time_step.fraction", cfg.fraction, 0.0, 1.0, false, true)?;
-            cfg.fraction * t_c
-        }
-        TimeStepRule::Fixed => {
-            check_positive("time_step.fixed", cfg.fixed)?;
-            cfg.fixed
-        }
+        TimeStepRule::Rayleigh => cfg.fraction * rayleigh_time_step(clump.min_radius(), m),
+        TimeStepRule::ClumpHertz => cfg.fraction * t_c,
+        TimeStepRule::Fixed => cfg.fixed,
     };
     if dt > stable && !cfg.force {
         return Err(crate::Error::OutOfRange {

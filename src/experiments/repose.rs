@@ -9,7 +9,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
-use crate::error::{check_positive, check_range, Error, Result};
+use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
 use crate::measure::fit::mean_sd;
 use crate::measure::{measure_pile, MeasureConfig, Measurement, PileSphere};
@@ -192,40 +192,61 @@ impl ReposeConfig {
 
     /// Check every field; errors name the field and its allowed range.
     pub fn validate(&self) -> Result<()> {
+        self.validate_at("")
+    }
+
+    /// [`ReposeConfig::validate`] with the fields named under `path` (`repose.base` in a lab
+    /// config).
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        let f = |name: &str| field(path, name);
         if self.seeds == 0 || self.seeds > 1_000_000 {
             return Err(Error::OutOfRange {
-                field: "seeds".into(),
+                field: f("seeds"),
                 value: self.seeds.to_string(),
                 range: "[1, 1000000]".into(),
             });
         }
-        self.seed_material.validate("seed_material")?;
-        self.steel.validate("steel")?;
-        self.seed_seed.validate("seed_seed")?;
-        self.seed_steel.validate("seed_steel")?;
-        check_positive("cylinder.inner_diameter", self.cylinder.inner_diameter)?;
-        check_positive("cylinder.height", self.cylinder.height)?;
-        check_positive("cylinder.lift_speed", self.cylinder.lift_speed)?;
-        check_positive("cylinder.lift_height", self.cylinder.lift_height)?;
-        check_positive("plate_half_size", self.plate_half_size)?;
-        check_positive("factory_rate", self.factory_rate)?;
-        check_range("skin_fraction", self.skin_fraction, 0.0, 2.0, false, true)?;
+        self.seed_material.validate(&f("seed_material"))?;
+        self.steel.validate(&f("steel"))?;
+        self.seed_seed.validate(&f("seed_seed"))?;
+        self.seed_steel.validate(&f("seed_steel"))?;
+        check_positive(&f("cylinder.inner_diameter"), self.cylinder.inner_diameter)?;
+        check_positive(&f("cylinder.height"), self.cylinder.height)?;
+        check_positive(&f("cylinder.lift_speed"), self.cylinder.lift_speed)?;
+        check_positive(&f("cylinder.lift_height"), self.cylinder.lift_height)?;
+        check_positive(&f("plate_half_size"), self.plate_half_size)?;
+        check_positive(&f("factory_rate"), self.factory_rate)?;
+        self.factory_region.validate(&f("factory_region"))?;
+        for (k, v) in self.factory_velocity.iter().enumerate() {
+            let name = f(&format!("factory_velocity[{k}]"));
+            check_range(&name, *v, f64::NEG_INFINITY, f64::INFINITY, false, false)?;
+        }
+        self.time_step.validate(&f("time_step"))?;
+        check_range(
+            &f("skin_fraction"),
+            self.skin_fraction,
+            0.0,
+            2.0,
+            false,
+            true,
+        )?;
+        self.contact.validate(&f("contact"))?;
         check_positive(
-            "settle.kinetic_energy_per_seed",
+            &f("settle.kinetic_energy_per_seed"),
             self.settle.kinetic_energy_per_seed,
         )?;
-        check_positive("settle.fill_cap", self.settle.fill_cap)?;
-        check_positive("settle.final_cap", self.settle.final_cap)?;
-        check_positive("settle.check_interval", self.settle.check_interval)?;
+        check_positive(&f("settle.fill_cap"), self.settle.fill_cap)?;
+        check_positive(&f("settle.final_cap"), self.settle.final_cap)?;
+        check_positive(&f("settle.check_interval"), self.settle.check_interval)?;
         check_range(
-            "vtk_interval",
+            &f("vtk_interval"),
             self.vtk_interval,
             0.0,
             f64::INFINITY,
             true,
             false,
         )?;
-        self.measure.validate()
+        self.measure.validate_at(&f("measure"))
     }
 }
 

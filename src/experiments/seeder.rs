@@ -200,6 +200,8 @@ impl SeederConfig {
         check_positive("rpm", self.rpm)?;
         check_positive("forward_speed", self.forward_speed)?;
         let w = &self.wheel;
+        // the slot bounds the wheel's width: checked first
+        check_positive("housing.slot_width", self.housing.slot_width)?;
         check_positive("wheel.outer_diameter", w.outer_diameter)?;
         check_range(
             "wheel.width",
@@ -223,7 +225,6 @@ impl SeederConfig {
             )));
         }
         let h = &self.housing;
-        check_positive("housing.slot_width", h.slot_width)?;
         check_range(
             "housing.box_back_x",
             h.box_back_x,
@@ -282,7 +283,9 @@ impl SeederConfig {
         self.steel.validate("steel")?;
         self.seed_seed.validate("seed_seed")?;
         self.seed_steel.validate("seed_steel")?;
+        self.time_step.validate("time_step")?;
         check_range("skin_fraction", self.skin_fraction, 0.0, 2.0, false, true)?;
+        self.contact.validate("contact")?;
         check_range("feed_ratio", self.feed_ratio, 0.0, 20.0, false, true)?;
         check_positive("duration", self.duration)?;
         check_range("warmup", self.warmup, 0.0, self.duration, true, false)?;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{check_positive, check_range, Result};
+use crate::error::{check_positive, check_range, field, Result};
 
 /// Settings of the angle-of-repose measurement (TOML table; every field has a default).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -60,25 +60,45 @@ pub const MAX_IMAGE_EDGE_PX: f64 = 20_000.0;
 impl MeasureConfig {
     /// Check every field; the error names the field and its allowed range.
     pub fn validate(&self) -> Result<()> {
-        check_range("azimuths", self.azimuths as f64, 1.0, 360.0, true, true)?;
-        check_range("pixel_size_m", self.pixel_size_m, 1e-6, 0.01, true, true)?;
-        check_range("plate_z_m", self.plate_z_m, -1e3, 1e3, true, true)?;
-        check_range("plate_gap_m", self.plate_gap_m, 0.0, 0.1, true, true)?;
-        check_range("band_low", self.band_low, 0.0, 1.0, true, false)?;
-        check_range("band_high", self.band_high, self.band_low, 1.0, false, true)?;
+        self.validate_at("")
+    }
+
+    /// [`MeasureConfig::validate`] with the fields named under `path` (e.g. `measure`).
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        let f = |name: &str| field(path, name);
+        check_range(&f("azimuths"), self.azimuths as f64, 1.0, 360.0, true, true)?;
         check_range(
-            "min_fit_points",
+            &f("pixel_size_m"),
+            self.pixel_size_m,
+            1e-6,
+            0.01,
+            true,
+            true,
+        )?;
+        check_range(&f("plate_z_m"), self.plate_z_m, -1e3, 1e3, true, true)?;
+        check_range(&f("plate_gap_m"), self.plate_gap_m, 0.0, 0.1, true, true)?;
+        check_range(&f("band_low"), self.band_low, 0.0, 1.0, true, false)?;
+        check_range(
+            &f("band_high"),
+            self.band_high,
+            self.band_low,
+            1.0,
+            false,
+            true,
+        )?;
+        check_range(
+            &f("min_fit_points"),
             self.min_fit_points as f64,
             2.0,
             1e6,
             true,
             true,
         )?;
-        check_positive("frame_half_width_m", self.frame_half_width_m)?;
-        check_positive("frame_height_m", self.frame_height_m)?;
+        check_positive(&f("frame_half_width_m"), self.frame_half_width_m)?;
+        check_positive(&f("frame_height_m"), self.frame_height_m)?;
         let max_frame = MAX_IMAGE_EDGE_PX * self.pixel_size_m;
         check_range(
-            "frame_half_width_m",
+            &f("frame_half_width_m"),
             2.0 * self.frame_half_width_m,
             0.0,
             max_frame,
@@ -87,27 +107,34 @@ impl MeasureConfig {
         )
         .map_err(|_| {
             frame_error(
-                "frame_half_width_m",
+                &f("frame_half_width_m"),
                 self.frame_half_width_m,
                 max_frame / 2.0,
             )
         })?;
         check_range(
-            "frame_height_m",
+            &f("frame_height_m"),
             self.frame_height_m,
             0.0,
             max_frame,
             false,
             true,
         )
-        .map_err(|_| frame_error("frame_height_m", self.frame_height_m, max_frame))?;
+        .map_err(|_| frame_error(&f("frame_height_m"), self.frame_height_m, max_frame))?;
         if let Some([x, y]) = self.axis_xy_m {
-            check_range("axis_xy_m[0]", x, -1e3, 1e3, true, true)?;
-            check_range("axis_xy_m[1]", y, -1e3, 1e3, true, true)?;
+            check_range(&f("axis_xy_m[0]"), x, -1e3, 1e3, true, true)?;
+            check_range(&f("axis_xy_m[1]"), y, -1e3, 1e3, true, true)?;
         }
-        check_range("surface_cell_m", self.surface_cell_m, 1e-5, 0.1, true, true)?;
         check_range(
-            "surface_sectors",
+            &f("surface_cell_m"),
+            self.surface_cell_m,
+            1e-5,
+            0.1,
+            true,
+            true,
+        )?;
+        check_range(
+            &f("surface_sectors"),
             self.surface_sectors as f64,
             1.0,
             360.0,

@@ -63,17 +63,35 @@ impl FactoryConfig {
     pub fn validate(&self, path: &str) -> Result<()> {
         check_positive(&format!("{path}.rate"), self.rate)?;
         check_non_negative(&format!("{path}.start"), self.start)?;
-        match &self.region {
+        self.region.validate(&format!("{path}.region"))
+    }
+}
+
+impl Region {
+    /// Check the region; errors name the field under `path` (e.g. `factory_region.radius`).
+    pub fn validate(&self, path: &str) -> Result<()> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        match self {
             Region::Box { min, max } => {
-                if (0..3).any(|k| !(max[k] > min[k])) {
+                if !finite(min) || !finite(max) || (0..3).any(|k| !(max[k] > min[k])) {
                     return Err(Error::invalid(format!(
-                        "{path}.region: max must exceed min on every axis"
+                        "{path}: max must exceed min on every axis (finite), got min {min:?} \
+                         max {max:?}"
                     )));
                 }
             }
-            Region::Cylinder { radius, height, .. } => {
-                check_positive(&format!("{path}.region.radius"), *radius)?;
-                check_positive(&format!("{path}.region.height"), *height)?;
+            Region::Cylinder {
+                base,
+                radius,
+                height,
+            } => {
+                if !finite(base) {
+                    return Err(Error::invalid(format!(
+                        "{path}.base must be finite, got {base:?}"
+                    )));
+                }
+                check_positive(&format!("{path}.radius"), *radius)?;
+                check_positive(&format!("{path}.height"), *height)?;
             }
         }
         Ok(())

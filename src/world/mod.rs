@@ -26,7 +26,7 @@ use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
 use crate::contact::neighbours::{BodyView, BuiltPose, Incidence, PairBlock, SpherePair, WallPair};
 use crate::contact::tree::SphereTree;
-use crate::error::{check_positive, check_range, Error, Result};
+use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
 pub use motion::{Motion, WallPose};
@@ -68,6 +68,47 @@ pub struct SleepOptions {
 
 fn default_max_overlap() -> f64 {
     1.0
+}
+
+impl ContactOptions {
+    /// Check the fields; errors name them under `path` (e.g. `contact.sleep.speed`).
+    pub fn validate(&self, path: &str) -> Result<()> {
+        check_range(
+            &field(path, "max_overlap_fraction"),
+            self.max_overlap_fraction,
+            0.0,
+            5.0,
+            false,
+            true,
+        )?;
+        check_range(
+            &field(path, "rolling.viscous_ratio"),
+            self.rolling.viscous_ratio,
+            0.0,
+            10.0,
+            true,
+            true,
+        )?;
+        check_range(
+            &field(path, "sleep.speed"),
+            self.sleep.speed,
+            0.0,
+            0.1,
+            true,
+            true,
+        )?;
+        if self.sleep.speed > 0.0 {
+            check_range(
+                &field(path, "sleep.calm_time"),
+                self.sleep.calm_time,
+                0.0,
+                1.0,
+                false,
+                true,
+            )?;
+        }
+        Ok(())
+    }
 }
 
 impl Default for ContactOptions {
@@ -274,33 +315,7 @@ impl World {
     pub fn new(dt: f64, skin: f64, options: ContactOptions) -> Result<Self> {
         check_positive("time_step", dt)?;
         check_positive("skin", skin)?;
-        check_range(
-            "max_overlap_fraction",
-            options.max_overlap_fraction,
-            0.0,
-            5.0,
-            false,
-            true,
-        )?;
-        check_range(
-            "rolling.viscous_ratio",
-            options.rolling.viscous_ratio,
-            0.0,
-            10.0,
-            true,
-            true,
-        )?;
-        check_range("sleep.speed", options.sleep.speed, 0.0, 0.1, true, true)?;
-        if options.sleep.speed > 0.0 {
-            check_range(
-                "sleep.calm_time",
-                options.sleep.calm_time,
-                0.0,
-                1.0,
-                false,
-                true,
-            )?;
-        }
+        options.validate("")?;
         let mut params = IntegrationParameters::default();
         // Broad-phase change-detection margin is 0.04 * length_unit: keep it a fraction of the skin.
         // The prediction distance is set from the margin at every sync (`lists`).

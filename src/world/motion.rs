@@ -146,6 +146,22 @@ impl Motion {
                     "{path}.translations[{i}]: end must exceed start"
                 )));
             }
+            if !s.velocity.iter().all(|v| v.is_finite()) {
+                return Err(Error::invalid(format!(
+                    "{path}.translations[{i}].velocity must be finite, got {:?}",
+                    s.velocity
+                )));
+            }
+        }
+        if !self
+            .axis
+            .iter()
+            .chain(&self.axis_point)
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::invalid(format!(
+                "{path}: axis and axis_point must be finite"
+            )));
         }
         for (i, s) in self.spins.iter().enumerate() {
             check_non_negative(&format!("{path}.spins[{i}].start"), s.start)?;

@@ -41,18 +41,23 @@ impl Default for DropConfig {
 }
 
 impl DropConfig {
-    /// Check the fields; errors name them.
+    /// Check the fields; errors name them (under `drop`, as a lab config writes them).
     pub fn validate(&self) -> Result<()> {
-        check_positive("drop.drop_height_m", self.drop_height_m)?;
+        self.validate_at("drop")
+    }
+
+    /// [`DropConfig::validate`] with the fields named under `path`.
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        check_positive(&format!("{path}.drop_height_m"), self.drop_height_m)?;
         check_range(
-            "drop.drop_tilt_deg",
+            &format!("{path}.drop_tilt_deg"),
             self.drop_tilt_deg,
             0.0,
             90.0,
             true,
             true,
         )?;
-        check_positive("drop.time_cap", self.time_cap)
+        check_positive(&format!("{path}.time_cap"), self.time_cap)
     }
 
     /// Run at conditions `drop_height_m`, `drop_tilt_deg`, `surface`, `spheres`: observable

@@ -70,22 +70,30 @@ impl DrumConfig {
         }
     }
 
-    /// Check the fields; errors name them.
+    /// Check the fields; errors name them (under `drum`, as a lab config writes them).
     pub fn validate(&self) -> Result<()> {
-        check_positive("drum.radius_m", self.radius_m)?;
-        check_positive("drum.length_m", self.length_m)?;
+        self.validate_at("drum")
+    }
+
+    /// [`DrumConfig::validate`] with the fields named under `path`.
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        check_positive(&format!("{path}.radius_m"), self.radius_m)?;
+        check_positive(&format!("{path}.length_m"), self.length_m)?;
         if self.seeds < 3 {
             return Err(Error::OutOfRange {
-                field: "drum.seeds".into(),
+                field: format!("{path}.seeds"),
                 value: self.seeds.to_string(),
                 range: ">= 3".into(),
             });
         }
-        check_positive("drum.rotation_speed_rad_s", self.rotation_speed_rad_s)?;
-        check_positive("drum.fill_time", self.fill_time)?;
-        check_positive("drum.spin_up_time", self.spin_up_time)?;
-        check_positive("drum.measure_time", self.measure_time)?;
-        check_positive("drum.sample_interval", self.sample_interval)
+        check_positive(
+            &format!("{path}.rotation_speed_rad_s"),
+            self.rotation_speed_rad_s,
+        )?;
+        check_positive(&format!("{path}.fill_time"), self.fill_time)?;
+        check_positive(&format!("{path}.spin_up_time"), self.spin_up_time)?;
+        check_positive(&format!("{path}.measure_time"), self.measure_time)?;
+        check_positive(&format!("{path}.sample_interval"), self.sample_interval)
     }
 
     /// Run at conditions `rotation_speed_rad_s`, `seeds`, `spheres`: `drum_dynamic_angle`.

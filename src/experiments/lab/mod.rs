@@ -193,14 +193,21 @@ impl LabConfig {
         Ok(c)
     }
 
-    /// Check every experiment; errors name the field.
+    /// Check every experiment; errors name the field as this config writes it.
     pub fn validate(&self) -> Result<()> {
-        self.model.validate("model")?;
-        self.repose.validate()?;
-        self.inclined_sliding.validate("inclined_sliding")?;
-        self.inclined_rolling.validate("inclined_rolling")?;
-        self.drop.validate()?;
-        self.drum.validate()
+        self.validate_at("")
+    }
+
+    /// [`LabConfig::validate`] with the fields named under `path` (`lab` in a diagnose
+    /// config: `lab.drum.seeds`).
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        let f = |name: &str| crate::error::field(path, name);
+        self.model.validate(&f("model"))?;
+        self.repose.validate_at(&f("repose"))?;
+        self.inclined_sliding.validate(&f("inclined_sliding"))?;
+        self.inclined_rolling.validate(&f("inclined_rolling"))?;
+        self.drop.validate_at(&f("drop"))?;
+        self.drum.validate_at(&f("drum"))
     }
 
     /// Run `experiment` at `conditions` with `model`; observables by name (unknown experiment

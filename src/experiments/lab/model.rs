@@ -137,6 +137,17 @@ impl LabModel {
         self.steel.validate(&format!("{path}.steel"))?;
         self.seed_seed.validate(&format!("{path}.seed_seed"))?;
         self.seed_steel.validate(&format!("{path}.seed_steel"))?;
+        if let SeedShape::Chain { spheres } = self.seed {
+            if spheres < 2 {
+                return Err(Error::OutOfRange {
+                    field: format!("{path}.seed.spheres"),
+                    value: spheres.to_string(),
+                    range: ">= 2 (a chain)".into(),
+                });
+            }
+        }
+        self.contact.validate(&format!("{path}.contact"))?;
+        self.time_step.validate(&format!("{path}.time_step"))?;
         if let Some(mu) = self.apparatus_static_friction {
             check_range(
                 &format!("{path}.apparatus_static_friction"),

@@ -45,9 +45,15 @@ impl ReposeLabConfig {
         }
     }
 
-    /// Check the experiment.
+    /// Check the experiment; errors name the fields under `repose.base`, as a lab config
+    /// writes them.
     pub fn validate(&self) -> Result<()> {
-        self.base.validate()
+        self.validate_at("repose")
+    }
+
+    /// [`ReposeLabConfig::validate`] with the fields named under `path` (`path.base.seeds`).
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        self.base.validate_at(&format!("{path}.base"))
     }
 
     /// The repose config at conditions `c` with `model` applied.

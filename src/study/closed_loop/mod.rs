@@ -23,7 +23,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::experiments::lab::{observable, LabConfig, LabModel};
 pub use data::{MeasuredData, Observation, RunKey};
 pub use effects::{apply, effect, EffectSpec, EffectValue, EFFECTS};
@@ -115,22 +115,28 @@ impl DiagnoseConfig {
         Ok(c)
     }
 
-    /// Check the lab, parameter names and effect names.
+    /// Check the lab, parameter names and effect names; errors name the field as this config
+    /// writes it (`lab.drum.seeds`, `parameters[0].step`).
     pub fn validate(&self) -> Result<()> {
-        self.lab.validate()?;
-        for p in &self.parameters {
-            base_get(&self.lab.model, &p.name)?;
-            if !(p.step > 0.0 && p.prior_sd > 0.0 && p.range.0 < p.range.1) {
-                return Err(Error::invalid(format!(
-                    "parameter `{}`: step and prior_sd must be > 0 and range increasing",
-                    p.name
-                )));
+        self.lab.validate_at("lab")?;
+        for (i, p) in self.parameters.iter().enumerate() {
+            base_get(&self.lab.model, &p.name)
+                .map_err(|e| Error::invalid(format!("parameters[{i}].name: {e}")))?;
+            check_positive(&format!("parameters[{i}].step"), p.step)?;
+            check_positive(&format!("parameters[{i}].prior_sd"), p.prior_sd)?;
+            let finite = p.range.0.is_finite() && p.range.1.is_finite();
+            if !(finite && p.range.0 < p.range.1) {
+                return Err(Error::OutOfRange {
+                    field: format!("parameters[{i}].range"),
+                    value: format!("[{}, {}]", p.range.0, p.range.1),
+                    range: "[low, high] with low < high, both finite".into(),
+                });
             }
         }
         for e in &self.effects {
             effect(e)?;
         }
-        Ok(())
+        crate::error::check_non_negative("bic_margin", self.bic_margin)
     }
 }
 
