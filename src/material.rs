@@ -311,7 +311,7 @@ impl TimeStepConfig {
 
 /// Fraction of the clump's contact time (`clump::stiffness`) above which a step is refused
 /// (unless forced). Undamped Verlet is stable below 2/omega_max = 0.50 of that time; measured on
-/// the 450-seed pile (session 2), steps of 0.19-0.28 of it ran at 368-2823 spheres and 0.37
+/// the 450-seed pile, steps of 0.19-0.28 of it ran at 368-2823 spheres and 0.37
 /// blew up at 9772, so the limit is 0.3.
 pub const STABILITY_FRACTION: f64 = 0.3;
 

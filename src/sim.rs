@@ -41,7 +41,7 @@ pub fn run_parallel_loops_here() {
 /// One rayon pool of all the cores, for runs started from threads outside rayon's global pool:
 /// a run inside `install` starts its parallel loops on a pool thread, while one started from
 /// a plain thread hands each loop to the global pool and sleeps until it is done, several times
-/// a step (session 10: 3x the wall time of a 368-sphere repose run, and a hang on one thread).
+/// a step (3x the wall time of a 368-sphere repose run, and a hang on one thread).
 pub fn shared_pool() -> Result<rayon::ThreadPool> {
     // rayon's default size: `RAYON_NUM_THREADS`, else every core
     rayon::ThreadPoolBuilder::new()

@@ -1,6 +1,6 @@
 //! Replicates started the way `clumpdem repose` starts them, with the calling thread as the only
 //! thread of rayon's global pool (`RAYON_NUM_THREADS=1` after `sim::run_parallel_loops_here`).
-//! Before session 10 a run on a plain thread handed its loops to that pool, whose one thread
+//! Formerly a run on a plain thread handed its loops to that pool, whose one thread
 //! was waiting for the run: the command hung. Its own process, so the global pool is ours.
 
 mod common;

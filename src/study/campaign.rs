@@ -641,8 +641,8 @@ where
                 .is_some_and(|s| s.load(Ordering::SeqCst))
     };
     // each worker claims its next run (waiting while the only runs left are in flight in
-    // other processes), then runs it in one pool shared by every worker's runs (session 4:
-    // Table 9 in 28:26 against 34:32 with a pool per worker); none is claimed after a stop
+    // other processes), then runs it in one pool shared by every worker's runs (a Table 9
+    // study took 28:26 so against 34:32 with a pool per worker); none is claimed after a stop
     let next = || -> Option<Result<usize>> {
         loop {
             if stopped() {
