@@ -1,4 +1,4 @@
-//! Our side of the side-by-side comparison with LIGGGHTS 3.8 (issue 7, `benches/peers/`).
+//! Our side of the side-by-side comparison with LIGGGHTS 3.8 (`benches/peers/`).
 //!
 //! The hollow-cylinder repose scene of `ReposeConfig` (80 mm x 150 mm steel cylinder on a steel
 //! plate, 450 seeds at 2000 /s, the paper's calibrated optimum), but on a FIXED schedule so that

@@ -1,6 +1,6 @@
 #!/bin/sh
 # Side-by-side comparison of clumpdem and LIGGGHTS 3.8 on the hollow-cylinder repose scene
-# (issue 7). Builds our side, then runs benches/peers/run.py with the arguments given, e.g.
+# Builds our side, then runs benches/peers/run.py with the arguments given, e.g.
 #   benches/peers/run.sh                                  # 11 spheres, 1 + 1 replicates
 #   benches/peers/run.sh --spheres 11,20 --ours-replicates 3 --liggghts-replicates 2
 #   benches/peers/run.sh --quick                          # 0.4 s smoke test
