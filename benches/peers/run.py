@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Side-by-side comparison of clumpdem and LIGGGHTS 3.8 on the hollow-cylinder repose scene.
 
-Issue 7: the same scene (same clump spheres, mass and inertia, materials, Hertz-Mindlin with
+The same scene (same clump spheres, mass and inertia, materials, Hertz-Mindlin with
 constant-directional-torque rolling friction `cdt`, the same time step and the same steps) run
 by both codes in one go; the physics is checked first (settled bed height in the cylinder before
 the lift, final angle of repose, both measured by OUR measurement `clumpdem::measure`), then the
