@@ -778,6 +778,22 @@ pub fn centred_coding(
     Ok(Coding { factors })
 }
 
+/// Fit a stage's coded design and mean responses as a design of `kind`.
+fn fit_stage(
+    kind: DesignKind,
+    factors: &[String],
+    config: &ChainConfig,
+    runs: &StageRuns,
+) -> Result<doe::Fit> {
+    let data = DesignData::new(
+        factors.to_vec(),
+        config.response.as_str(),
+        runs.coded.clone(),
+        runs.means.clone(),
+    )?;
+    doe::fit_design(kind, &data)
+}
+
 /// Run one Box-Behnken design on `coding` and fit the quadratic.
 fn box_behnken<E>(
     eval: &mut E,
@@ -801,13 +817,7 @@ where
         })
         .collect();
     let runs = evaluate(eval, stage, pts, design.points.clone(), config.replicates)?;
-    let data = DesignData::new(
-        selected.to_vec(),
-        config.response.as_str(),
-        runs.coded.clone(),
-        runs.means.clone(),
-    )?;
-    let surface = match doe::fit_design(DesignKind::BoxBehnken, &data)? {
+    let surface = match fit_stage(DesignKind::BoxBehnken, selected, config, &runs)? {
         doe::Fit::Surface(f) => f,
         doe::Fit::Screening(_) => unreachable!("BBD fits are surface fits"),
     };
@@ -866,13 +876,7 @@ where
         pb.points.clone(),
         config.replicates,
     )?;
-    let data = DesignData::new(
-        names.clone(),
-        config.response.as_str(),
-        screening.coded.clone(),
-        screening.means.clone(),
-    )?;
-    let screening_fit = match doe::fit_design(DesignKind::PlackettBurman, &data)? {
+    let screening_fit = match fit_stage(DesignKind::PlackettBurman, &names, config, &screening)? {
         doe::Fit::Screening(f) => f,
         doe::Fit::Surface(_) => unreachable!("PB fits are screening fits"),
     };

@@ -67,15 +67,7 @@ pub fn fit_quadratic(factors: &[String], x: &[Vec<f64>], y: &[f64]) -> Result<Fi
     let rows: Vec<Vec<f64>> = x.iter().map(|p| model_row(&terms, p)).collect();
     let ls = least_squares(&rows, y)?;
     Ok(Fitted {
-        model: Polynomial {
-            factors: factors.to_vec(),
-            intercept: ls.beta[0],
-            terms: terms
-                .iter()
-                .copied()
-                .zip(ls.beta[1..].iter().copied())
-                .collect(),
-        },
+        model: Polynomial::from_coefficients(factors, &terms, &ls.beta),
         fitted: ls.fitted,
         residuals: ls.residuals,
         df_res: ls.df_res,

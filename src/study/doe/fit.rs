@@ -380,15 +380,7 @@ pub fn response_surface_fit(data: &DesignData, terms: &[Term]) -> Result<Surface
         cv_pct: 100.0 * mse.sqrt() / ybar,
         adeq_precision: (fmax - fmin) / (p as f64 * mse / n as f64).sqrt(),
         warnings,
-        model: Polynomial {
-            factors: data.factors.clone(),
-            intercept: ls.beta[0],
-            terms: terms
-                .iter()
-                .copied()
-                .zip(ls.beta[1..].iter().copied())
-                .collect(),
-        },
+        model: Polynomial::from_coefficients(&data.factors, terms, &ls.beta),
     })
 }
 

@@ -144,6 +144,19 @@ impl Polynomial {
         Ok(p)
     }
 
+    /// From least-squares coefficients `beta` (intercept first, then one per term).
+    pub fn from_coefficients(factors: &[String], terms: &[Term], beta: &[f64]) -> Self {
+        Polynomial {
+            factors: factors.to_vec(),
+            intercept: beta[0],
+            terms: terms
+                .iter()
+                .copied()
+                .zip(beta[1..].iter().copied())
+                .collect(),
+        }
+    }
+
     /// Coefficient of a term (0 when absent).
     pub fn coefficient(&self, term: Term) -> f64 {
         self.terms
