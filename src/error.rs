@@ -29,14 +29,32 @@ pub enum Error {
         /// What was wrong.
         cause: String,
     },
-    /// File system error, with the path.
-    #[error("{path}: {source}")]
+    /// File system error: what the file is for, its path, and why it failed.
+    #[error("{}", io_message(.role, .path, .error))]
     Io {
+        /// What the file is for ("clump file", "repose config"); empty when not known.
+        role: String,
         /// The path involved.
         path: String,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (shown once, in words: "not found", "permission denied").
+        error: std::io::Error,
     },
+}
+
+/// "role path: reason", the reason in words for the common kinds (the OS text otherwise).
+fn io_message(role: &str, path: &str, error: &std::io::Error) -> String {
+    use std::io::ErrorKind as K;
+    let reason = match error.kind() {
+        K::NotFound => "not found".to_string(),
+        K::PermissionDenied => "permission denied".to_string(),
+        K::IsADirectory => "is a directory, not a file".to_string(),
+        K::InvalidData => "not valid UTF-8 text".to_string(),
+        _ => error.to_string(),
+    };
+    match role {
+        "" => format!("{path}: {reason}"),
+        _ => format!("{role} {path}: {reason}"),
+    }
 }
 
 impl Error {
@@ -45,10 +63,15 @@ impl Error {
         Error::Invalid(msg.into())
     }
     /// An I/O error naming the path.
-    pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
+    pub fn io(path: impl AsRef<std::path::Path>, error: std::io::Error) -> Self {
+        Error::file("", path, error)
+    }
+    /// An I/O error naming what the file is for and its path ("clump file /x.csv: not found").
+    pub fn file(role: &str, path: impl AsRef<std::path::Path>, error: std::io::Error) -> Self {
         Error::Io {
+            role: role.to_string(),
             path: path.as_ref().display().to_string(),
-            source,
+            error,
         }
     }
 }

@@ -194,7 +194,7 @@ pub fn parse_model(text: &str, fallback_name: &str, density: Option<f64>) -> Res
 
 /// Read a model file (see [`parse_model`]); the name defaults to the file stem.
 pub fn read_model(path: &Path, density: Option<f64>) -> Result<ClumpModel> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| Error::file("clump file", path, e))?;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())

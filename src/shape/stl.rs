@@ -9,9 +9,7 @@ use std::path::Path;
 /// Read an STL file (ASCII or binary, coordinates scaled by `unit` to metres) and weld
 /// coincident vertices. Closedness is checked by [`super::MeshShape::new`].
 pub fn read_stl(path: &Path, unit: f64) -> Result<TriSurface> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        Error::invalid(format!("{}: cannot read the STL file: {e}", path.display()))
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| Error::file("STL file", path, e))?;
     let name = path.display();
     let tris =
         parse_stl(&bytes).map_err(|m| Error::invalid(format!("{name}: not an STL mesh: {m}")))?;

@@ -9,7 +9,7 @@ use crate::Vec3;
 /// Read the triangles of an STL file (ASCII or binary), in file units (the same reader as
 /// [`crate::shape::read_stl`]; the error names the file and what is wrong).
 pub fn read_stl_triangles(path: &str) -> Result<Vec<[Vec3; 3]>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::file("STL file", path, e))?;
     crate::shape::parse_stl(&bytes)
         .map_err(|why| Error::invalid(format!("{path}: not a valid STL mesh ({why})")))
 }

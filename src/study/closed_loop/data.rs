@@ -97,7 +97,7 @@ impl MeasuredData {
     /// Read a file (errors name the file, row and column).
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
         let p = path.as_ref();
-        let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?;
+        let text = std::fs::read_to_string(p).map_err(|e| Error::file("measured data", p, e))?;
         Self::parse(&text, &p.display().to_string())
     }
 

@@ -137,7 +137,8 @@ impl Coding {
     /// - one row per factor: `factor,...,low,middle,high` (paper Table 2; `middle` optional).
     pub fn from_csv(path: impl AsRef<Path>) -> Result<Coding> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| Error::file("levels table", path, e))?;
         Self::from_csv_str(&text, &path.display().to_string())
     }
 

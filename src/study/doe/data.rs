@@ -75,7 +75,7 @@ impl DesignData {
     /// Read a CSV file with a header row; see [`DesignData::from_csv_str`].
     pub fn from_csv(path: impl AsRef<Path>, columns: &Columns) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::file("data file", path, e))?;
         Self::from_csv_str(&text, &path.display().to_string(), columns)
     }
 
