@@ -7,6 +7,7 @@
 
 pub mod api;
 pub mod clump;
+pub mod config;
 pub mod error;
 pub mod measure;
 pub mod plot;

@@ -143,7 +143,13 @@ impl ImpactConfig {
         }
     }
 
-    /// Check the fields; errors name the CLI flag.
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
+    pub fn from_toml(text: &str) -> Result<Self> {
+        crate::config::from_toml(text)
+    }
+
+    /// Check the fields; errors name the CLI flag (the config field with `-` for `_`).
     pub fn validate(&self) -> Result<()> {
         check_positive("radius", self.radius)?;
         check_positive("density", self.density)?;
@@ -163,6 +169,13 @@ impl ImpactConfig {
             true,
             true,
         )
+    }
+}
+
+impl crate::config::Config for ImpactConfig {
+    const ROLE: &'static str = "impact config";
+    fn validate(&self) -> Result<()> {
+        ImpactConfig::validate(self)
     }
 }
 

@@ -9,6 +9,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
+use crate::config::{to_toml, Provenance};
 use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
 use crate::measure::fit::mean_sd;
@@ -182,12 +183,10 @@ impl ReposeConfig {
         }
     }
 
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: ReposeConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("repose config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
     /// Check every field; errors name the field and its allowed range.
@@ -247,6 +246,13 @@ impl ReposeConfig {
             false,
         )?;
         self.measure.validate_at(&f("measure"))
+    }
+}
+
+impl crate::config::Config for ReposeConfig {
+    const ROLE: &'static str = "repose config";
+    fn validate(&self) -> Result<()> {
+        ReposeConfig::validate(self)
     }
 }
 
@@ -422,8 +428,8 @@ pub fn pile_spheres(w: &World) -> Vec<PileSphere> {
         .collect()
 }
 
-/// Run the experiment; writes VTK frames, `series.csv`, `pile.png` and `result.json` into
-/// `out_dir` when given. `progress` is called at every check.
+/// Run the experiment; writes VTK frames, `series.csv`, `pile.png`, `result.json` (with the
+/// provenance) and `config.toml` into `out_dir` when given. `progress` is called at every check.
 pub fn run_repose(
     cfg: &ReposeConfig,
     clump: &ClumpModel,
@@ -564,11 +570,39 @@ pub fn run_repose_mixed(
     };
     if let Some(d) = out_dir {
         crate::measure::write_picture(&d.join("pile.png"), &m)?;
-        let json =
-            serde_json::to_string_pretty(&result).map_err(|e| Error::invalid(e.to_string()))?;
-        crate::output::write_atomic(&d.join("result.json"), json.as_bytes())?;
+        write_record(d, &result, cfg)?;
     }
     Ok((result, m))
+}
+
+/// `result.json` as a run writes it: the result and its provenance.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReposeRecord {
+    /// What the run measured.
+    #[serde(flatten)]
+    pub result: ReposeResult,
+    /// The complete config, version, commit, seed and threads of the run.
+    pub provenance: Provenance<ReposeConfig>,
+}
+
+/// Write `result.json` (the result with its provenance) and `config.toml` (the config alone,
+/// for `clumpdem repose --config`; left out when TOML cannot hold it: a seed above 2^63 - 1).
+fn write_record(dir: &Path, result: &ReposeResult, cfg: &ReposeConfig) -> Result<()> {
+    let record = ReposeRecord {
+        result: result.clone(),
+        provenance: Provenance::of(cfg.clone(), cfg.seed),
+    };
+    let json = serde_json::to_string_pretty(&record).map_err(|e| Error::invalid(e.to_string()))?;
+    crate::output::write_atomic(&dir.join("result.json"), json.as_bytes())?;
+    if let Ok(body) = to_toml(cfg) {
+        let text = format!(
+            "# The config of the run in result.json beside this file (clumpdem {} {}):\n\
+             # `clumpdem repose --config config.toml` runs it again.\n{body}",
+            record.provenance.version, record.provenance.commit
+        );
+        crate::output::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
+    }
+    Ok(())
 }
 
 /// The seed model a config names (a plain x, y, z, r file gets the seed material's density).

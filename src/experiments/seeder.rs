@@ -186,13 +186,18 @@ impl Default for SeederConfig {
     }
 }
 
+impl crate::config::Config for SeederConfig {
+    const ROLE: &'static str = "seeder config";
+    fn validate(&self) -> Result<()> {
+        SeederConfig::validate(self)
+    }
+}
+
 impl SeederConfig {
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: SeederConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("seeder config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
     /// Check every field; errors name the field and its allowed range.

@@ -161,6 +161,13 @@ impl Default for LabConfig {
     }
 }
 
+impl crate::config::Config for LabConfig {
+    const ROLE: &'static str = "lab config";
+    fn validate(&self) -> Result<()> {
+        LabConfig::validate(self)
+    }
+}
+
 impl LabConfig {
     /// Cheap sizes: coarse 5-sphere chain seeds, tens of seeds per bulk test (seconds per run).
     pub fn cheap() -> Self {
@@ -185,12 +192,10 @@ impl LabConfig {
         }
     }
 
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: LabConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("lab config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
     /// Check every experiment; errors name the field as this config writes it.

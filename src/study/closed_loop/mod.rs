@@ -106,13 +106,18 @@ impl Default for DiagnoseConfig {
     }
 }
 
+impl crate::config::Config for DiagnoseConfig {
+    const ROLE: &'static str = "diagnose config";
+    fn validate(&self) -> Result<()> {
+        DiagnoseConfig::validate(self)
+    }
+}
+
 impl DiagnoseConfig {
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: DiagnoseConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("diagnose config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
     /// Check the lab, parameter names and effect names; errors name the field as this config
