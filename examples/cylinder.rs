@@ -19,7 +19,10 @@ const EDEM_DEG: f64 = 25.18;
 fn main() -> anyhow::Result<()> {
     clumpdem::sim::run_parallel_loops_here();
     let cfg = match std::env::args().nth(1) {
-        Some(p) => ReposeConfig::from_toml(&std::fs::read_to_string(&p)?)?,
+        Some(p) => ReposeConfig::from_toml(&clumpdem::config::read_text(
+            "repose config",
+            std::path::Path::new(&p),
+        )?)?,
         None => {
             ReposeConfig::from_toml(include_str!("../assets/presets/peanut368_calibrated.toml"))?
         }

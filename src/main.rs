@@ -1,4 +1,5 @@
-//! The `clumpdem` command line.
+//! The `clumpdem` command line. Exit codes: 0 done, 1 the input was refused or a run failed,
+//! 2 the command line itself is wrong (clap's usage errors).
 
 use clap::{Parser, Subcommand};
 
@@ -33,6 +34,8 @@ enum Command {
     Diagnose(cli::diagnose::Args),
     /// How strongly each effect and base parameter moves each observable of a plan.
     Identify(cli::identify::Args),
+    /// Print a command's complete default config as TOML (edit it, pass it back with --config).
+    Config(cli::config::Args),
 }
 
 fn main() {
@@ -48,9 +51,18 @@ fn main() {
         Command::Synth(a) => cli::synth::run(a),
         Command::Diagnose(a) => cli::diagnose::run(a),
         Command::Identify(a) => cli::identify::run(a),
+        Command::Config(a) => cli::config::run(a),
     };
     if let Err(e) = result {
+        // the reader of our output went away (`clumpdem ... | head`): nothing left to say
+        let closed = e.chain().any(|c| {
+            c.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+        });
+        if closed {
+            std::process::exit(0);
+        }
         eprintln!("error: {e:#}");
-        std::process::exit(2);
+        std::process::exit(1);
     }
 }

@@ -66,9 +66,10 @@ pub struct Args {
     /// Small piles of coarse seeds (100 seeds of the 5-sphere chain, 50 mm cylinder): minutes.
     #[arg(long)]
     quick: bool,
-    /// Repose config (TOML; default: the paper's verification case).
-    #[arg(long)]
-    config: Option<PathBuf>,
+    /// The repose config the campaign starts from (default: the paper's verification case;
+    /// with --quick, the quick piles).
+    #[command(flatten)]
+    cfg: super::ConfigArgs,
     /// Number of seeds (overrides the config).
     #[arg(long)]
     seeds: Option<usize>,
@@ -95,25 +96,26 @@ fn demo_response(p: &Point, seed: u64) -> f64 {
     26.0 + 2.5 * e + 0.6 * g + 1.0 * h + 0.4 * e * g + 0.8 * e * e - 0.9 * h * h + small + noise
 }
 
+/// The repose config the config file and `--set` are merged over: the quick piles with
+/// `--quick`, else the paper's verification case.
+pub fn default_config(quick: bool) -> ReposeConfig {
+    match quick {
+        true => ReposeConfig::quick(100),
+        false => ReposeConfig::default(),
+    }
+}
+
 /// The repose config the campaign starts from.
 fn base_config(a: &Args) -> Result<ReposeConfig> {
-    let mut cfg = match (&a.config, a.quick) {
-        (Some(p), _) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("repose config {}", p.display()))?;
-            ReposeConfig::from_toml(&text)?
+    a.cfg.resolve(&default_config(a.quick), |cfg| {
+        if let Some(n) = a.seeds {
+            cfg.seeds = n;
         }
-        (None, true) => ReposeConfig::quick(100),
-        (None, false) => ReposeConfig::default(),
-    };
-    if let Some(n) = a.seeds {
-        cfg.seeds = n;
-    }
-    if let Some(n) = a.chain {
-        cfg.clump = ClumpSource::Chain { spheres: n };
-    }
-    cfg.validate()?;
-    Ok(cfg)
+        if let Some(n) = a.chain {
+            cfg.clump = ClumpSource::Chain { spheres: n };
+        }
+        Ok(())
+    })
 }
 
 /// `{mean_deg, sd_deg, n, ci95_deg}` of replicates.
@@ -202,6 +204,9 @@ pub fn run(a: Args) -> Result<()> {
     cfg.bootstrap.draws = a.bootstrap_draws;
     cfg.bootstrap.seed = a.seed;
     let base = base_config(&a)?;
+    if a.cfg.print(&base)? {
+        return Ok(());
+    }
     let check_base = a.check_spheres.filter(|_| !a.demo).map(|n| {
         let mut c = base.clone();
         c.clump = ClumpSource::Peanut { spheres: n };
@@ -278,9 +283,9 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        super::outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("{}", path.display());
+        super::outln!("{}", path.display());
     }
     Ok(())
 }

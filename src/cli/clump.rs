@@ -8,23 +8,25 @@ use clumpdem::error::check_positive;
 use clumpdem::shape::{read_stl, Ellipsoid, MeshShape, ProfileBody, Shape};
 use std::path::{Path, PathBuf};
 
+use super::{at_least, outln};
+
 /// Arguments of `clumpdem clump`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Bounding box L,B,W in mm (for stl: optional, scales the mesh's x,y,z extents to it).
-    #[arg(long)]
+    #[arg(long, value_name = "L,B,W", allow_hyphen_values = true)]
     dims: Option<String>,
     /// Shape: `ellipsoid`, `peanut` or `stl:FILE` (STL coordinates in mm).
     #[arg(long, default_value = "peanut")]
     shape: String,
     /// Exact number of spheres (1 ..= 200000).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = at_least::<usize>(1))]
     spheres: usize,
     /// Density (kg/m^3); mass = density x union volume. Default 1390 (Table 1) when no --mass.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     density: Option<f64>,
     /// Measured mass of one seed (g); used alone, or with --scale-to-mass, it sets the mass.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     mass: Option<f64>,
     /// Scale the clump to --mass even when --density is given.
     #[arg(long)]
@@ -39,19 +41,19 @@ pub struct Args {
     #[arg(long)]
     picture: Option<PathBuf>,
     /// Seed of the initial shell sample.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = at_least::<u64>(0))]
     seed: u64,
     /// Shell spacing over shell radius, k = h/r (0.5 ..= 1.5).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     spacing_ratio: f64,
     /// Peanut end exponent m (2 = elliptic ends, larger = blunter).
-    #[arg(long, default_value_t = 2.4)]
+    #[arg(long, default_value_t = 2.4, allow_negative_numbers = true)]
     end_exponent: f64,
     /// Peanut egg asymmetry e (0 = symmetric; blunt +x end, tapered -x end).
-    #[arg(long, default_value_t = 0.15)]
+    #[arg(long, default_value_t = 0.15, allow_negative_numbers = true)]
     asymmetry: f64,
     /// Peanut cross-section exponent n (2 = ellipse, larger = flatter flanks).
-    #[arg(long, default_value_t = 2.3)]
+    #[arg(long, default_value_t = 2.3, allow_negative_numbers = true)]
     flank_exponent: f64,
     /// Model name (default: <shape>-<spheres>).
     #[arg(long)]
@@ -160,29 +162,32 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let r = &built.report;
     if a.json {
-        println!("{}", serde_json::to_string(r)?);
+        outln!("{}", serde_json::to_string(r)?);
         return Ok(());
     }
-    println!("{} ({})", r.name, r.shape);
-    println!("  method: {}", r.method);
-    println!(
+    outln!("{} ({})", r.name, r.shape);
+    outln!("  method: {}", r.method);
+    outln!(
         "  spheres {} (surface {}), radii {:.4}-{:.4} mm",
-        r.spheres, r.surface_spheres, r.radius_min_mm, r.radius_max_mm
+        r.spheres,
+        r.surface_spheres,
+        r.radius_min_mm,
+        r.radius_max_mm
     );
-    println!(
+    outln!(
         "  volume {:.2} mm3 vs shape {:.2} mm3 ({:+.2} %)",
         r.volume_m3 * 1e9,
         r.shape_volume_m3 * 1e9,
         r.volume_error_pct
     );
-    println!(
+    outln!(
         "  surface deviation max {:.4} mm ({:.2} % W), mean {:.4} mm ({:.2} % W)",
         r.max_surface_deviation_mm,
         r.max_surface_deviation_pct_w,
         r.mean_surface_deviation_mm,
         r.mean_surface_deviation_pct_w
     );
-    println!(
+    outln!(
         "  mass {:.4} g ({}), principal inertia {:.4e} {:.4e} {:.4e} kg m2",
         r.mass_kg * 1e3,
         r.mass_basis,
@@ -191,7 +196,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         r.inertia_kg_m2[2]
     );
     for w in &r.warnings {
-        println!("  warning: {w}");
+        outln!("  warning: {w}");
     }
     Ok(())
 }

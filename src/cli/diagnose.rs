@@ -1,9 +1,9 @@
 //! `clumpdem diagnose`: calibrate the declared model to measured data, trace the residual to a
 //! missing effect, re-calibrate with it, report before/after.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use anyhow::Context;
+use super::{outln, ConfigArgs};
 use clumpdem::study::closed_loop::report::write_report;
 use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, MeasuredData, Simulator};
 
@@ -11,13 +11,14 @@ use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, MeasuredData, Simul
 #[derive(clap::Args)]
 pub struct Args {
     /// Measured data (long CSV).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     measured: PathBuf,
-    /// Diagnose config (TOML: lab, parameters, effects, bic_margin, verify).
-    #[arg(long)]
-    config: Option<PathBuf>,
+    /// The diagnose config (lab, parameters, effects, bic_margin, verify; default: the cheap
+    /// lab, all effects).
+    #[command(flatten)]
+    cfg: ConfigArgs,
     /// Report directory (report.md, residuals.svg, diagnosis.json).
-    #[arg(long)]
+    #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Print one JSON object.
     #[arg(long)]
@@ -27,22 +28,21 @@ pub struct Args {
     no_verify: bool,
 }
 
-/// The config of `path`, or the default (cheap lab, all effects).
-pub fn load_config(path: Option<&Path>) -> anyhow::Result<DiagnoseConfig> {
-    Ok(match path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
-            DiagnoseConfig::from_toml(&text)?
-        }
-        None => super::synth::default_config(),
-    })
+/// The diagnose config of the config flags, over the default (cheap lab, all effects).
+pub fn load_config(c: &ConfigArgs) -> anyhow::Result<DiagnoseConfig> {
+    c.resolve(&super::synth::default_config(), |_| Ok(()))
 }
 
 /// Run `clumpdem diagnose`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let mut cfg = load_config(a.config.as_deref())?;
-    if a.no_verify {
-        cfg.verify = false;
+    let cfg = a.cfg.resolve(&super::synth::default_config(), |c| {
+        if a.no_verify {
+            c.verify = false;
+        }
+        Ok(())
+    })?;
+    if a.cfg.print(&cfg)? {
+        return Ok(());
     }
     let data = MeasuredData::read(&a.measured)?;
     let sim = Simulator::new(cfg.lab.clone());
@@ -55,9 +55,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 o.remove(k);
             }
         }
-        println!("{}", serde_json::to_string(&v)?);
+        outln!("{}", serde_json::to_string(&v)?);
     } else {
-        println!(
+        outln!(
             "effect {} {:?}: error {:.3} -> {:.3}, held out {:.3} -> {:.3}; report in {}",
             d.effect,
             d.effect_parameters,

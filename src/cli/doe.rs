@@ -7,6 +7,25 @@ use clumpdem::study::doe::{
 use clumpdem::study::report;
 use std::path::PathBuf;
 
+use super::{at_least, out, outln};
+
+/// The parser of `--design`: its values listed in `--help` (with the long names as aliases).
+fn design_kind() -> impl clap::builder::TypedValueParser<Value = DesignKind> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new([
+        PossibleValue::new("pb")
+            .alias("plackett_burman")
+            .help("Plackett-Burman screening"),
+        PossibleValue::new("bbd")
+            .alias("box_behnken")
+            .help("Box-Behnken response surface"),
+        PossibleValue::new("ccd")
+            .alias("central_composite")
+            .help("central composite response surface"),
+    ])
+    .try_map(|s| s.parse::<DesignKind>())
+}
+
 /// Subcommands of `clumpdem doe`.
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -46,8 +65,8 @@ impl DataArgs {
 /// Arguments of `clumpdem doe fit`.
 #[derive(clap::Args)]
 pub struct FitArgs {
-    /// Design the data claim to be: pb, bbd or ccd.
-    #[arg(long)]
+    /// Design the data claim to be.
+    #[arg(long, value_parser = design_kind())]
     design: DesignKind,
     #[command(flatten)]
     data: DataArgs,
@@ -78,8 +97,8 @@ pub struct OptimiseArgs {
     /// `E^2`) and the coefficients in the first column whose name starts with `coef`.
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Target response (e.g. the physical angle of repose, 24.57).
-    #[arg(long)]
+    /// Target response (e.g. the physical angle of repose, 24.57 deg).
+    #[arg(long, allow_negative_numbers = true)]
     target: f64,
     /// Levels table (paper Table 2 or 3 layout): points given and reported in actual units.
     #[arg(long)]
@@ -91,7 +110,7 @@ pub struct OptimiseArgs {
     #[arg(long)]
     evaluate: Vec<String>,
     /// Grid lines per axis when sampling the solution set.
-    #[arg(long, default_value_t = 101)]
+    #[arg(long, default_value_t = 101, allow_negative_numbers = true, value_parser = at_least::<usize>(2))]
     resolution: usize,
     /// Print one JSON object.
     #[arg(long)]
@@ -101,17 +120,17 @@ pub struct OptimiseArgs {
 /// Arguments of `clumpdem doe design`.
 #[derive(clap::Args)]
 pub struct DesignArgs {
-    /// pb, bbd or ccd.
-    #[arg(long)]
+    /// The design.
+    #[arg(long, value_parser = design_kind())]
     design: DesignKind,
     /// Factor names, comma separated.
     #[arg(long, value_delimiter = ',', required = true)]
     factors: Vec<String>,
     /// Centre points (BBD, CCD).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = at_least::<usize>(0))]
     centre_points: usize,
-    /// CCD axial distance (default: rotatable).
-    #[arg(long)]
+    /// CCD axial distance, coded units (default: rotatable).
+    #[arg(long, allow_negative_numbers = true)]
     alpha: Option<f64>,
     /// Levels table: print actual values instead of coded.
     #[arg(long)]
@@ -137,9 +156,9 @@ fn fit(a: FitArgs) -> Result<()> {
     if a.json {
         let mut v = serde_json::to_value(&fit)?;
         v["design"] = serde_json::json!(design_name(a.design));
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        print!("{}", fit_text(&fit));
+        out!("{}", fit_text(&fit));
     }
     Ok(())
 }
@@ -411,9 +430,9 @@ fn optimise_cmd(a: OptimiseArgs) -> Result<()> {
         "warnings": warnings,
     });
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{}", optimise_text(&sol, &evals, &warnings));
+        out!("{}", optimise_text(&sol, &evals, &warnings));
     }
     Ok(())
 }
@@ -477,14 +496,14 @@ fn design(a: DesignArgs) -> Result<()> {
         .as_ref()
         .map(|l| Coding::from_csv(l).and_then(|c| c.select(&a.factors)))
         .transpose()?;
-    println!("run,{}", a.factors.join(","));
+    outln!("run,{}", a.factors.join(","));
     for (i, p) in d.points.iter().enumerate() {
         let v = coding.as_ref().map_or(p.clone(), |c| c.to_actual(p));
         let cells: Vec<String> = v
             .iter()
             .map(|x| format!("{}", (x * 1e10).round() / 1e10))
             .collect();
-        println!("{},{}", i + 1, cells.join(","));
+        outln!("{},{}", i + 1, cells.join(","));
     }
     Ok(())
 }

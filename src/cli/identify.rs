@@ -1,19 +1,18 @@
 //! `clumpdem identify`: which observable of a plan sees which effect and base parameter.
 
-use std::path::PathBuf;
-
+use super::{out, outln, ConfigArgs};
 use clumpdem::study::closed_loop::synth::plan;
 use clumpdem::study::closed_loop::{identifiability, Simulator};
 
 /// Arguments of `clumpdem identify`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Experiment plan: `cheap` or `standard`.
-    #[arg(long, default_value = "cheap")]
+    /// Experiment plan.
+    #[arg(long, default_value = "cheap", value_parser = super::synth::PLANS)]
     plan: String,
-    /// Diagnose config (TOML, as `diagnose --config`); default the cheap lab, all effects.
-    #[arg(long)]
-    config: Option<PathBuf>,
+    /// The diagnose config (as `diagnose`; default: the cheap lab, all effects).
+    #[command(flatten)]
+    cfg: ConfigArgs,
     /// Print JSON instead of a Markdown table.
     #[arg(long)]
     json: bool,
@@ -21,12 +20,15 @@ pub struct Args {
 
 /// Run `clumpdem identify`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = super::diagnose::load_config(a.config.as_deref())?;
+    let cfg = super::diagnose::load_config(&a.cfg)?;
+    if a.cfg.print(&cfg)? {
+        return Ok(());
+    }
     let sim = Simulator::new(cfg.lab.clone());
     let t = identifiability(&cfg, &sim, &plan(&a.plan)?)?;
     match a.json {
-        true => println!("{}", serde_json::to_string(&t)?),
-        false => print!("{}", t.to_markdown()),
+        true => outln!("{}", serde_json::to_string(&t)?),
+        false => out!("{}", t.to_markdown()),
     }
     for f in sim.failures.lock().unwrap().iter() {
         eprintln!("failed: {f}");

@@ -1,46 +1,55 @@
 //! `clumpdem impact`: a single-sphere impact, measured and compared with Hertz theory.
 
+use super::{outln, with_default, ConfigArgs};
 use clumpdem::experiments::impact::{run_impact, ImpactConfig, Target};
 
-/// Arguments of `clumpdem impact`.
+/// The default config (Chung & Ooi test 2: alumina on a rigid wall), for the flags' help.
+fn d() -> ImpactConfig {
+    ImpactConfig::default()
+}
+
+/// Arguments of `clumpdem impact` (every value defaults to Chung & Ooi's test 2, alumina on a
+/// rigid wall; `clumpdem config impact` prints them all).
 #[derive(clap::Args)]
 pub struct Args {
-    /// Sphere radius (m).
-    #[arg(long)]
-    radius: f64,
-    /// Sphere density (kg/m^3).
-    #[arg(long)]
-    density: f64,
-    /// Sphere Young's modulus (Pa).
-    #[arg(long)]
-    youngs: f64,
-    /// Sphere Poisson's ratio.
-    #[arg(long)]
-    poisson: f64,
-    /// Wall Young's modulus (Pa).
-    #[arg(long, default_value_t = 1e20)]
-    wall_youngs: f64,
-    /// Wall Poisson's ratio.
-    #[arg(long, default_value_t = 0.3)]
-    wall_poisson: f64,
-    /// Impact speed (m/s).
-    #[arg(long)]
-    speed: f64,
-    /// Coefficient of restitution.
-    #[arg(long, default_value_t = 1.0)]
-    restitution: f64,
-    /// Friction coefficient.
-    #[arg(long, default_value_t = 0.0)]
-    friction: f64,
-    /// Impact angle from the normal (deg).
-    #[arg(long, default_value_t = 0.0)]
-    angle_deg: f64,
-    /// Hit an identical sphere instead of the wall.
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    #[arg(long, value_name = "M", allow_negative_numbers = true,
+        help = with_default("Sphere radius (m)", d().radius))]
+    radius: Option<f64>,
+    #[arg(long, value_name = "KG_M3", allow_negative_numbers = true,
+        help = with_default("Sphere density (kg/m^3)", d().density))]
+    density: Option<f64>,
+    #[arg(long, value_name = "PA", allow_negative_numbers = true,
+        help = with_default("Sphere Young's modulus (Pa)", d().youngs))]
+    youngs: Option<f64>,
+    #[arg(long, value_name = "NU", allow_negative_numbers = true,
+        help = with_default("Sphere Poisson's ratio, in (-1, 0.5]", d().poisson))]
+    poisson: Option<f64>,
+    #[arg(long, value_name = "PA", allow_negative_numbers = true,
+        help = with_default("Wall Young's modulus (Pa)", d().wall_youngs))]
+    wall_youngs: Option<f64>,
+    #[arg(long, value_name = "NU", allow_negative_numbers = true,
+        help = with_default("Wall Poisson's ratio, in (-1, 0.5]", d().wall_poisson))]
+    wall_poisson: Option<f64>,
+    #[arg(long, value_name = "M_S", allow_negative_numbers = true,
+        help = with_default("Impact speed (m/s)", d().speed))]
+    speed: Option<f64>,
+    #[arg(long, value_name = "E", allow_negative_numbers = true,
+        help = with_default("Coefficient of restitution, in (0, 1]", d().restitution))]
+    restitution: Option<f64>,
+    #[arg(long, value_name = "MU", allow_negative_numbers = true,
+        help = with_default("Friction coefficient, >= 0", d().friction))]
+    friction: Option<f64>,
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true,
+        help = with_default("Impact angle from the normal (deg), in [0, 90)", d().angle_deg))]
+    angle_deg: Option<f64>,
+    /// Hit an identical sphere instead of the wall (config: target = "sphere").
     #[arg(long)]
     sphere_target: bool,
-    /// Time steps per Hertz contact duration.
-    #[arg(long, default_value_t = 2000.0)]
-    steps_per_contact: f64,
+    #[arg(long, value_name = "N", allow_negative_numbers = true,
+        help = with_default("Time steps per Hertz contact duration, in [20, 1e6]", d().steps_per_contact))]
+    steps_per_contact: Option<f64>,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -48,44 +57,53 @@ pub struct Args {
 
 /// Run `clumpdem impact`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = ImpactConfig {
-        radius: a.radius,
-        density: a.density,
-        youngs: a.youngs,
-        poisson: a.poisson,
-        wall_youngs: a.wall_youngs,
-        wall_poisson: a.wall_poisson,
-        speed: a.speed,
-        restitution: a.restitution,
-        friction: a.friction,
-        angle_deg: a.angle_deg,
-        target: if a.sphere_target {
-            Target::Sphere
-        } else {
-            Target::Wall
-        },
-        steps_per_contact: a.steps_per_contact,
-        ..ImpactConfig::default()
-    };
+    let cfg = a.cfg.resolve(&ImpactConfig::default(), |c| {
+        let set = |slot: &mut f64, v: Option<f64>| {
+            if let Some(v) = v {
+                *slot = v;
+            }
+        };
+        set(&mut c.radius, a.radius);
+        set(&mut c.density, a.density);
+        set(&mut c.youngs, a.youngs);
+        set(&mut c.poisson, a.poisson);
+        set(&mut c.wall_youngs, a.wall_youngs);
+        set(&mut c.wall_poisson, a.wall_poisson);
+        set(&mut c.speed, a.speed);
+        set(&mut c.restitution, a.restitution);
+        set(&mut c.friction, a.friction);
+        set(&mut c.angle_deg, a.angle_deg);
+        set(&mut c.steps_per_contact, a.steps_per_contact);
+        if a.sphere_target {
+            c.target = Target::Sphere;
+        }
+        Ok(())
+    })?;
+    if a.cfg.print(&cfg)? {
+        return Ok(());
+    }
     let r = run_impact(&cfg)?;
     if a.json {
-        println!("{}", serde_json::to_string(&r)?);
+        outln!("{}", serde_json::to_string(&r)?);
     } else {
-        println!(
+        outln!(
             "max overlap   {:.6e} m   (Hertz {:.6e})",
-            r.max_overlap_m, r.hertz.max_overlap_m
+            r.max_overlap_m,
+            r.hertz.max_overlap_m
         );
-        println!(
+        outln!(
             "max force     {:.6e} N   (Hertz {:.6e})",
-            r.max_force_n, r.hertz.max_force_n
+            r.max_force_n,
+            r.hertz.max_force_n
         );
-        println!(
+        outln!(
             "contact time  {:.6e} s   (Hertz {:.6e})",
-            r.contact_time_s, r.hertz.contact_time_s
+            r.contact_time_s,
+            r.hertz.contact_time_s
         );
-        println!("restitution   {:.5}", r.restitution);
+        outln!("restitution   {:.5}", r.restitution);
         if let (Some(t), Some(w)) = (r.tangential_restitution, r.rebound_angular_velocity) {
-            println!("tangential restitution {t:.5}, rebound spin {w:.5} rad/s");
+            outln!("tangential restitution {t:.5}, rebound spin {w:.5} rad/s");
         }
     }
     Ok(())

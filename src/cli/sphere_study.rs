@@ -2,48 +2,55 @@
 
 use std::path::PathBuf;
 
+use super::{at_least, out, outln, with_default, ConfigArgs};
 use clumpdem::experiments::repose::ReposeConfig;
 use clumpdem::study::sphere_study::sphere_study;
 
-/// Arguments of `clumpdem sphere-study`.
+/// Arguments of `clumpdem sphere-study` (the repose config: defaults the paper's verification
+/// case; no VTK frames).
 #[derive(clap::Args)]
 pub struct Args {
-    /// TOML repose config (defaults: the paper's verification case).
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// Sphere counts.
-    #[arg(long, value_delimiter = ',', default_value = "368,607,1176,2823,9772")]
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    /// Spheres per seed, comma separated (of the config's clump kind: the peanut, or the chain).
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', allow_negative_numbers = true,
+        value_parser = at_least::<usize>(1), default_value = "368,607,1176,2823,9772")]
     counts: Vec<usize>,
     /// Replicates per count.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1, allow_negative_numbers = true,
+        value_parser = at_least::<u32>(1))]
     replicates: u32,
     /// Runs at a time.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, value_name = "N", default_value_t = 2, allow_negative_numbers = true,
+        value_parser = at_least::<usize>(1))]
     threads: usize,
-    /// Number of seeds (overrides the config).
-    #[arg(long)]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = at_least::<usize>(1),
+        help = with_default("Number of seeds (config: seeds)", ReposeConfig::default().seeds))]
     seeds: Option<usize>,
     /// Output folder (resumable: finished runs are kept).
-    #[arg(long, default_value = "out/sphere-study")]
+    #[arg(long, value_name = "DIR", default_value = "out/sphere-study")]
     out: PathBuf,
 }
 
 /// Run `clumpdem sphere-study`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let mut cfg = match &a.config {
-        Some(p) => ReposeConfig::from_toml(&std::fs::read_to_string(p)?)?,
-        None => ReposeConfig::default(),
-    };
-    if let Some(n) = a.seeds {
-        cfg.seeds = n;
+    let cfg = a.cfg.resolve(&ReposeConfig::default(), |cfg| {
+        if let Some(n) = a.seeds {
+            cfg.seeds = n;
+        }
+        cfg.vtk_interval = 0.0;
+        Ok(())
+    })?;
+    if a.cfg.print(&cfg)? {
+        return Ok(());
     }
-    cfg.vtk_interval = 0.0;
     let rows = sphere_study(&cfg, &a.counts, a.replicates, a.threads, &a.out)?;
-    print!(
+    let md = a.out.join("sphere_study.md");
+    out!(
         "{}",
-        std::fs::read_to_string(a.out.join("sphere_study.md"))?
+        clumpdem::config::read_text("sphere-study table", &md)?
     );
-    println!(
+    outln!(
         "wrote {} rows to {}/sphere_study.{{csv,md,svg}}",
         rows.len(),
         a.out.display()
