@@ -17,7 +17,7 @@ const PHYSICAL_DEG: f64 = 24.57;
 const EDEM_DEG: f64 = 25.18;
 
 fn main() -> anyhow::Result<()> {
-    clumpdem::sim::run_parallel_loops_here();
+    clumpdem::study::schedule::run_parallel_loops_here();
     let cfg = match std::env::args().nth(1) {
         Some(p) => ReposeConfig::from_toml(&clumpdem::config::read_text(
             "repose config",

@@ -415,7 +415,7 @@ fn cmd_measure(o: &Opts) -> Result<()> {
 }
 
 fn main() -> Result<()> {
-    clumpdem::sim::run_parallel_loops_here();
+    clumpdem::study::schedule::run_parallel_loops_here();
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (cmd, rest) = args
         .split_first()

@@ -57,7 +57,7 @@ fn main() -> anyhow::Result<()> {
 
 /// Run every config, two at a time (one per core).
 fn run_all(configs: &[SeederConfig], out: &Path) -> anyhow::Result<Vec<SeederResult>> {
-    let results = clumpdem::sim::runs_at_a_time(configs.len(), 2, |k| {
+    let results = clumpdem::study::schedule::runs_at_a_time(configs.len(), 2, |k| {
         let c = &configs[k];
         let dir = out.join(format!("rpm-{}", c.rpm));
         let r = run_seeder(c, Path::new("assets/seeder"), Some(&dir), &mut |_, _| {});

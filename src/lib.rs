@@ -1,27 +1,39 @@
 //! clumpdem: discrete-element simulation of seeds as rigid clumps of overlapping spheres,
 //! built on the Rapier physics engine, with the calibration studies of the peanut paper.
 //!
-//! Floors, each using only the ones below it:
-//! `shape` -> `clump` -> `material`, `contact`, `integrate`, `world`, `sim` -> `experiments`
-//! -> `measure` -> `study`.
+//! Floors, bottom first; a module uses only the modules of the floors below its own
+//! (checked by `tests/floors.rs`):
+//!
+//! 1. `error`: errors that name the field (or file) and the allowed range
+//! 2. `config`: reading configs (TOML over the defaults, `--set`, provenance)
+//! 3. `shape`, `contact`, `integrate`, `measure`, `plot`: seed shapes, the contact law and the
+//!    pair search, the integrator, the measurement of a pile, charts
+//! 4. `clump`: sphere clumps of a shape, their mass properties and stiffness
+//! 5. `material`: materials, interactions, pair coefficients, time-step rules
+//! 6. `world`: the Rapier sets, bodies, walls, contact lists, factories
+//! 7. `sim`: one time step
+//! 8. `output`: VTK frames and CSV series
+//! 9. `api`: the embedding API
+//! 10. `experiments`: impact, repose, the seeder, the virtual lab
+//! 11. `study`: designs of experiments, campaigns, replicates, the calibration chain
 
 pub mod api;
 pub mod clump;
 pub mod config;
+pub mod contact;
 pub mod error;
+pub mod experiments;
+pub mod integrate;
+pub mod material;
 pub mod measure;
+pub mod output;
 pub mod plot;
 pub mod shape;
+pub mod sim;
 pub mod study;
+pub mod world;
 
 pub use error::{Error, Result};
 
 /// The vector type used throughout (f64: overlaps are micrometres on positions of decimetres).
 pub type Vec3 = nalgebra::Vector3<f64>;
-pub mod contact;
-pub mod experiments;
-pub mod integrate;
-pub mod material;
-pub mod output;
-pub mod sim;
-pub mod world;

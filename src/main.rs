@@ -39,7 +39,7 @@ enum Command {
 }
 
 fn main() {
-    clumpdem::sim::run_parallel_loops_here();
+    clumpdem::study::schedule::run_parallel_loops_here();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Clump(a) => cli::clump::run(a),

@@ -1,5 +1,5 @@
 //! Replicates started the way `clumpdem repose` starts them, with the calling thread as the only
-//! thread of rayon's global pool (`RAYON_NUM_THREADS=1` after `sim::run_parallel_loops_here`).
+//! thread of rayon's global pool (`RAYON_NUM_THREADS=1` after `study::schedule::run_parallel_loops_here`).
 //! Formerly a run on a plain thread handed its loops to that pool, whose one thread
 //! was waiting for the run: the command hung. Its own process, so the global pool is ours.
 
@@ -8,7 +8,8 @@ mod common;
 use std::sync::mpsc;
 use std::time::Duration;
 
-use clumpdem::experiments::repose::{run_replicates, run_repose};
+use clumpdem::experiments::repose::run_repose;
+use clumpdem::study::replicates::run_replicates;
 use common::{chain_peanut, small_repose};
 
 /// Two replicates of an 80-seed pile finish (within 10 minutes, a few seconds when they do),

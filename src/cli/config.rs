@@ -40,7 +40,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             "calibrate",
             to_toml(&super::calibrate::default_config(a.quick))?,
         ),
-        Which::Diagnose => ("diagnose", to_toml(&super::synth::default_config())?),
+        Which::Diagnose => ("diagnose", to_toml(&super::diagnose::default_config())?),
         Which::Seeder => ("seeder", to_toml(&SeederConfig::default())?),
         Which::Impact => ("impact", to_toml(&ImpactConfig::default())?),
     };

@@ -28,14 +28,20 @@ pub struct Args {
     no_verify: bool,
 }
 
+/// The default diagnose config (the cheap lab, all effects), for `diagnose`, `synth` and
+/// `identify` without `--config`.
+pub fn default_config() -> DiagnoseConfig {
+    DiagnoseConfig::default()
+}
+
 /// The diagnose config of the config flags, over the default (cheap lab, all effects).
 pub fn load_config(c: &ConfigArgs) -> anyhow::Result<DiagnoseConfig> {
-    c.resolve(&super::synth::default_config(), |_| Ok(()))
+    c.resolve(&default_config(), |_| Ok(()))
 }
 
 /// Run `clumpdem diagnose`.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cfg = a.cfg.resolve(&super::synth::default_config(), |c| {
+    let cfg = a.cfg.resolve(&default_config(), |c| {
         if a.no_verify {
             c.verify = false;
         }

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use super::{at_least, outln, seed_value, with_default, ConfigArgs};
-use clumpdem::experiments::repose::{load_clump, run_replicates, ClumpSource, ReposeConfig};
+use clumpdem::experiments::repose::{load_clump, ClumpSource, ReposeConfig};
+use clumpdem::study::replicates::run_replicates;
 
 /// The config the file, `--set` and the flags apply to: the paper's verification case.
 pub fn default_config() -> ReposeConfig {

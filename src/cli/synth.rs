@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use super::{at_least, ConfigArgs};
 use clumpdem::error::Error;
 use clumpdem::study::closed_loop::synth::{plan, synth, SynthConfig};
-use clumpdem::study::closed_loop::{DiagnoseConfig, Simulator, EFFECTS};
+use clumpdem::study::closed_loop::{Simulator, EFFECTS};
 
 /// The experiment plans `--plan` takes: `cheap` (single-body tests and one small pile) and
 /// `standard`.
@@ -65,9 +65,4 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         a.out.display()
     );
     Ok(())
-}
-
-/// The default diagnose config, for `synth` without `--config`.
-pub fn default_config() -> DiagnoseConfig {
-    DiagnoseConfig::default()
 }

@@ -245,70 +245,6 @@ pub fn elastic_plastic_torque(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn hertz_force_and_stiffness_agree() {
-        // dF/ddelta = 2 E* sqrt(R* delta) = S_n
-        let (e, r, d) = (1.0e7, 2.0e-3, 1.0e-5);
-        let h = 1e-10;
-        let num = (hertz_normal_force(e, r, d + h) - hertz_normal_force(e, r, d - h)) / (2.0 * h);
-        assert!((num / normal_stiffness(e, r, d) - 1.0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn unclamped_restitution_matches_formula_beta() {
-        for e in [0.3, 0.6, 0.9] {
-            let got = restitution_of_damping(damping_ratio(e), false);
-            // the Tsuji-type law with this beta gives e to within ~1 % (not exactly)
-            assert!((got - e).abs() / e < 0.02, "e={e} got={got}");
-        }
-    }
-
-    #[test]
-    fn clamped_mapping_gives_input_restitution() {
-        for e in [0.3, 0.5, 0.6, 0.8, 0.95] {
-            let d = damping_for_restitution_clamped(e);
-            let got = restitution_of_damping(d, true);
-            assert!((got - e).abs() < 1e-6, "e={e} got={got}");
-        }
-    }
-
-    #[test]
-    fn coulomb_limit_caps_tangential_force() {
-        let n = Vec3::z();
-        let mut hist = Vec3::zeros();
-        let v_t = Vec3::new(1.0, 0.0, 0.0);
-        let f = tangential_force(1e7, 1e-3, 1e-3, 0.2, 0.5, 1e-5, 2.0, &v_t, 1e-3, &mut hist);
-        assert!((f.norm() - 1.0).abs() < 1e-12 && f.x < 0.0);
-        assert!(hist.dot(&n).abs() < 1e-15);
-        // spring consistent with the capped force
-        let s_t = tangential_stiffness(1e7, 1e-3, 1e-5);
-        assert!(((hist * s_t).norm() - 1.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn constant_torque_opposes_spin_with_full_magnitude() {
-        let w = Vec3::new(0.0, 2.0, 0.0);
-        let t = constant_torque(1e-4, &w);
-        assert!((t.y + 1e-4).abs() < 1e-18 && t.x == 0.0);
-        assert_eq!(constant_torque(1e-4, &Vec3::zeros()), Vec3::zeros());
-    }
-
-    #[test]
-    fn elastic_plastic_spring_saturates() {
-        let n = Vec3::z();
-        let w = Vec3::new(1.0, 0.0, 0.0);
-        let mut h = Vec3::zeros();
-        for _ in 0..1000 {
-            elastic_plastic_torque(1.0, 0.01, 0.3, 1e-6, &w, &n, 1e-3, &mut h);
-        }
-        assert!((h.norm() - 0.01).abs() < 1e-15 && h.x < 0.0);
-    }
-}
-
 /// The rolling-resistance options of a simulation (recorded with every run).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -388,6 +324,37 @@ pub struct ContactOutput {
     pub normal_force: f64,
 }
 
+/// What the law does when the damped normal force of a separating contact turns attractive.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttractiveForce {
+    /// Clamp the total normal force at zero (no pull). The damping is mapped so that the
+    /// restitution obtained equals the restitution entered.
+    #[default]
+    Clamp,
+    /// Allow the pull (as LIGGGHTS and EDEM do); the damping uses Eq 5 as printed.
+    Allow,
+}
+
+/// Equivalent properties of a material pair, ready for the contact law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairCoefficients {
+    /// Equivalent Young's modulus E* (Pa): 1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2.
+    pub youngs_eff: f64,
+    /// Equivalent shear modulus G* (Pa): 1/G* = 2(2-nu1)(1+nu1)/E1 + 2(2-nu2)(1+nu2)/E2.
+    pub shear_eff: f64,
+    /// Damping ratio beta' = -ln e / sqrt(ln^2 e + pi^2) (>= 0), possibly mapped (see `AttractiveForce`).
+    pub damping: f64,
+    /// Coulomb friction coefficient.
+    pub static_friction: f64,
+    /// Rolling friction coefficient.
+    pub rolling_friction: f64,
+    /// Cohesion energy density (J/m^3).
+    pub cohesion: f64,
+    /// Whether the total normal force is clamped at zero.
+    pub clamp_attractive: bool,
+}
+
 /// Reduced value x_a x_b / (x_a + x_b), with an infinite partner giving x_a.
 pub fn reduced(a: f64, b: f64) -> f64 {
     if b.is_infinite() {
@@ -401,7 +368,7 @@ pub fn reduced(a: f64, b: f64) -> f64 {
 /// torques of the contact force (Eq 9, with the full lever arm of a clump), and rolling
 /// resistance (Eq 10 or the elastic-plastic model). Updates the contact history.
 pub fn contact_force(
-    p: &crate::material::PairCoefficients,
+    p: &PairCoefficients,
     rolling: &RollingOptions,
     c: &ContactInput,
     shear: &mut Vec3,
@@ -503,4 +470,68 @@ pub fn contact_force(
     out.torque_a = torque_a;
     out.torque_b = torque_b;
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hertz_force_and_stiffness_agree() {
+        // dF/ddelta = 2 E* sqrt(R* delta) = S_n
+        let (e, r, d) = (1.0e7, 2.0e-3, 1.0e-5);
+        let h = 1e-10;
+        let num = (hertz_normal_force(e, r, d + h) - hertz_normal_force(e, r, d - h)) / (2.0 * h);
+        assert!((num / normal_stiffness(e, r, d) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn unclamped_restitution_matches_formula_beta() {
+        for e in [0.3, 0.6, 0.9] {
+            let got = restitution_of_damping(damping_ratio(e), false);
+            // the Tsuji-type law with this beta gives e to within ~1 % (not exactly)
+            assert!((got - e).abs() / e < 0.02, "e={e} got={got}");
+        }
+    }
+
+    #[test]
+    fn clamped_mapping_gives_input_restitution() {
+        for e in [0.3, 0.5, 0.6, 0.8, 0.95] {
+            let d = damping_for_restitution_clamped(e);
+            let got = restitution_of_damping(d, true);
+            assert!((got - e).abs() < 1e-6, "e={e} got={got}");
+        }
+    }
+
+    #[test]
+    fn coulomb_limit_caps_tangential_force() {
+        let n = Vec3::z();
+        let mut hist = Vec3::zeros();
+        let v_t = Vec3::new(1.0, 0.0, 0.0);
+        let f = tangential_force(1e7, 1e-3, 1e-3, 0.2, 0.5, 1e-5, 2.0, &v_t, 1e-3, &mut hist);
+        assert!((f.norm() - 1.0).abs() < 1e-12 && f.x < 0.0);
+        assert!(hist.dot(&n).abs() < 1e-15);
+        // spring consistent with the capped force
+        let s_t = tangential_stiffness(1e7, 1e-3, 1e-5);
+        assert!(((hist * s_t).norm() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn constant_torque_opposes_spin_with_full_magnitude() {
+        let w = Vec3::new(0.0, 2.0, 0.0);
+        let t = constant_torque(1e-4, &w);
+        assert!((t.y + 1e-4).abs() < 1e-18 && t.x == 0.0);
+        assert_eq!(constant_torque(1e-4, &Vec3::zeros()), Vec3::zeros());
+    }
+
+    #[test]
+    fn elastic_plastic_spring_saturates() {
+        let n = Vec3::z();
+        let w = Vec3::new(1.0, 0.0, 0.0);
+        let mut h = Vec3::zeros();
+        for _ in 0..1000 {
+            elastic_plastic_torque(1.0, 0.01, 0.3, 1e-6, &w, &n, 1e-3, &mut h);
+        }
+        assert!((h.norm() - 0.01).abs() < 1e-15 && h.x < 0.0);
+    }
 }

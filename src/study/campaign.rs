@@ -16,6 +16,7 @@
 //! so its claims are taken over (with a note) by the next process that looks; each process
 //! returns once every run is finished, waiting for the runs the others have in flight.
 
+use super::schedule::pull_runs;
 use crate::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, BTreeSet};
@@ -667,7 +668,7 @@ where
         }
     };
     let workers = config.threads.clamp(1, left.max(1));
-    let io_results = crate::sim::pull_runs(workers, next, |job: Result<usize>| -> Result<()> {
+    let io_results = pull_runs(workers, next, |job: Result<usize>| -> Result<()> {
         let (point, replicate) = todo[job?];
         let seed = run_seed(config.seed, point.run, replicate);
         let t0 = Instant::now();

@@ -5,6 +5,8 @@ pub mod campaign;
 pub mod chain;
 pub mod closed_loop;
 pub mod doe;
+pub mod replicates;
 pub mod report;
+pub mod schedule;
 pub mod sphere_study;
 pub mod uncertainty;

@@ -298,8 +298,6 @@ pub struct World {
     fresh: Vec<bool>,
     /// A seed was removed: the broad phase must be updated.
     sync_needed: bool,
-    /// The contact loops' packed copy of the body state (kept to reuse its allocation).
-    pub(crate) snaps: Vec<crate::sim::BodySnap>,
 }
 
 fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
@@ -331,7 +329,6 @@ impl World {
             coeffs: vec![],
             seed_types: vec![],
             sphere_centers: vec![],
-            snaps: Vec::new(),
             sphere_radii: vec![],
             bodies: Bodies::default(),
             walls: vec![],
