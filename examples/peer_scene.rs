@@ -350,11 +350,12 @@ fn cmd_run(o: &Opts) -> Result<()> {
                 write_spheres(&d.join("bed.csv"), &sph)?;
             }
             wall_fill = start.elapsed().as_secs_f64();
-            w.walls[cyl].motion = Motion::translate(
+            let lift = Motion::translate(
                 [0.0, 0.0, cfg.cylinder.lift_speed],
                 w.time,
                 w.time + lift_time,
             );
+            w.walls.set_motion(cyl, lift)?;
         }
     }
     let wall = start.elapsed().as_secs_f64();

@@ -79,7 +79,7 @@ use crate::measure::sensor::{SeedSnapshot, Sensor};
 use crate::output::VtkWriter;
 use crate::world::factory::Factory;
 use crate::world::stl::{read_stl_triangles, trimesh_from_triangles};
-use crate::world::{WallPose, World};
+use crate::world::{WallId, WallPose, World};
 use crate::Vec3;
 
 pub use crate::clump::{ClumpModel, ClumpSphere};
@@ -457,7 +457,13 @@ impl Simulation {
                 continue;
             }
             let far = self.domain.diagonal();
-            if intersects(&shape, &pose, &other.shape, &self.world.wall_pose[j], far)? {
+            if intersects(
+                &shape,
+                &pose,
+                &other.shape,
+                &self.world.walls.poses()[j],
+                far,
+            )? {
                 return Err(Error::invalid(format!(
                     "part `{name}` intersects `{}` at t = {t} s: place it clear of the other part",
                     other.name
@@ -466,7 +472,7 @@ impl Simulation {
         }
         self.world
             .add_wall(name, shape, material, motion)
-            .map(PartId)
+            .map(|id| PartId(id.index()))
     }
 
     /// Check that no moving part passes through another part at `samples + 1` evenly spaced
@@ -698,7 +704,7 @@ impl Simulation {
         let b = &w.bodies;
         let seeds = w.pairs.iter().flat_map(move |blk| {
             let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
-            let youngs = w.coeffs[blk.coeff as usize].youngs_eff;
+            let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
             blk.pairs.iter().filter_map(move |p| {
                 let (ra, rb) = (w.sphere_radii[p.sa as usize], w.sphere_radii[p.sb as usize]);
                 let xa = b.pos[a] + b.rot[a] * w.sphere_centers[p.sa as usize];
@@ -721,11 +727,11 @@ impl Simulation {
         });
         let walls = w.wall_pairs.iter().flat_map(move |blk| {
             let (wi, i) = (blk.key.0 as usize, blk.key.1 as usize);
-            let youngs = w.coeffs[blk.coeff as usize].youngs_eff;
+            let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
             blk.pairs.iter().filter_map(move |p| {
                 let r = w.sphere_radii[p.sphere as usize];
                 let x = b.pos[i] + b.rot[i] * w.sphere_centers[p.sphere as usize];
-                let hit = w.walls[wi].hit(&w.wall_pose[wi], &x, r, 0.0)?;
+                let hit = w.walls[wi].hit(&w.walls.poses()[wi], &x, r, 0.0)?;
                 (hit.gap < 0.0).then(|| Contact {
                     seed: i,
                     partner: Partner::Part(PartId(wi)),
@@ -741,12 +747,12 @@ impl Simulation {
 
     /// Force the seeds exerted on a part in the last step (N).
     pub fn part_force(&self, part: PartId) -> Vec3 {
-        self.world.wall_force[part.0]
+        self.world.walls.force(WallId(part.0 as u32))
     }
 
     /// Torque the seeds exerted on a part in the last step, about its axis point (N m).
     pub fn part_torque(&self, part: PartId) -> Vec3 {
-        self.world.wall_torque[part.0]
+        self.world.walls.torque(WallId(part.0 as u32))
     }
 
     /// A sensor.

@@ -118,7 +118,7 @@ pub fn vtk_bodies(world: &World) -> Vec<u8> {
 pub fn wall_triangles(world: &World, far: f64) -> Vec<[Vec3; 3]> {
     let mut tris = Vec::new();
     for (w, wall) in world.walls.iter().enumerate() {
-        let pose = &world.wall_pose[w];
+        let pose = &world.walls.poses()[w];
         tris.extend(
             shape_triangles(&wall.shape, far)
                 .into_iter()

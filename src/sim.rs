@@ -36,9 +36,7 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
     first_half(world);
     world.time += dt;
     world.steps += 1;
-    for w in 0..world.walls.len() {
-        world.wall_pose[w] = world.walls[w].motion.pose(world.time);
-    }
+    world.walls.move_to(world.time);
     for f in factories.iter_mut() {
         f.update(world)?;
     }
@@ -102,7 +100,7 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
     let walls_now: Vec<WallState> = world
         .walls
         .iter()
-        .zip(&world.wall_pose)
+        .zip(world.walls.poses())
         .map(|(w, pose)| WallState::of(w, pose, world.time))
         .collect();
     let mut snaps = SNAPS.take();
@@ -111,10 +109,10 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
         snaps: &snaps,
         centers: &world.sphere_centers,
         radii: &world.sphere_radii,
-        coeffs: &world.coeffs,
-        walls: &world.walls,
+        coeffs: &world.materials.coeffs,
+        walls: world.walls.as_slice(),
         walls_now: &walls_now,
-        wall_paths: &world.wall_path,
+        wall_paths: &world.walls.path,
         rolling: world.options.rolling,
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
@@ -500,15 +498,13 @@ fn gather(world: &mut World, kick: Option<f64>) {
             integrate::kick_with_rolling(vel, ang_mom, (f, t, r, *budget), 1.0 / mass[i], &g, h);
             *omega = integrate::angular_velocity(&rot[i], &inertia[i], ang_mom);
         });
-    world.wall_force.iter_mut().for_each(|f| *f = Vec3::zeros());
-    world
-        .wall_torque
-        .iter_mut()
-        .for_each(|t| *t = Vec3::zeros());
+    let walls = &mut world.walls;
+    walls.force.iter_mut().for_each(|f| *f = Vec3::zeros());
+    walls.torque.iter_mut().for_each(|t| *t = Vec3::zeros());
     for blk in &world.wall_pairs {
         let w = blk.key.0 as usize;
-        world.wall_force[w] -= blk.total.force;
-        world.wall_torque[w] += blk.total.torque_b;
+        walls.force[w] -= blk.total.force;
+        walls.torque[w] += blk.total.torque_b;
     }
 }
 

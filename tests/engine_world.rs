@@ -7,7 +7,7 @@ use clumpdem::contact::law::{LeverArm, RollingModel, RollingOptions, SpinDirecti
 use clumpdem::material::{AttractiveForce, Interaction, Material};
 use clumpdem::sim;
 use clumpdem::world::factory::{Factory, FactoryConfig, Region};
-use clumpdem::world::{ContactOptions, Motion, SleepOptions, WallShape, World};
+use clumpdem::world::{ContactOptions, Motion, SleepOptions, WallId, WallShape, World};
 use clumpdem::Vec3;
 use nalgebra::UnitQuaternion;
 
@@ -416,7 +416,7 @@ fn seed_at_rest_sleeps_and_keeps_its_weight_on_the_plate() {
     assert_eq!(w.bodies.pos[0], p0);
     assert_eq!(w.bodies.q[0], q0);
     let weight = w.bodies.mass[0] * 9.81;
-    let load = -w.wall_force[0].z;
+    let load = -w.walls.force(WallId(0)).z;
     assert!(
         (load - weight).abs() < 1e-3 * weight,
         "load {load} N, weight {weight} N"
@@ -458,7 +458,12 @@ fn moving_wall_wakes_the_seed_it_carries() {
     assert!(w.bodies.asleep[0]);
     let z0 = w.bodies.pos[0].z;
     let t0 = w.time;
-    w.walls[0].motion = Motion::translate([0.0, 0.0, 0.01], t0, t0 + 0.05);
+    w.walls
+        .set_motion(
+            WallId(0),
+            Motion::translate([0.0, 0.0, 0.01], t0, t0 + 0.05),
+        )
+        .unwrap();
     while w.time < t0 + 0.1 {
         sim::step(&mut w, &mut []).unwrap();
     }

@@ -16,7 +16,7 @@ use crate::measure::{measure_pile, MeasureConfig, Measurement, PileSphere};
 use crate::output::{SeriesRow, TimeSeries, VtkWriter};
 use crate::sim;
 use crate::world::factory::{Factory, FactoryConfig, Region};
-use crate::world::{ContactOptions, Motion, WallShape, World};
+use crate::world::{ContactOptions, Motion, WallId, WallShape, World};
 use crate::Vec3;
 
 /// Where the seed model comes from.
@@ -324,7 +324,7 @@ pub struct Progress {
 pub fn build_world(
     cfg: &ReposeConfig,
     clump: &ClumpModel,
-) -> Result<(World, usize, usize, f64, f64)> {
+) -> Result<(World, usize, WallId, f64, f64)> {
     let (w, types, cyl, dt, stable) = build_world_mixed(cfg, std::slice::from_ref(clump))?;
     Ok((w, types[0], cyl, dt, stable))
 }
@@ -334,7 +334,7 @@ pub fn build_world(
 pub fn build_world_mixed(
     cfg: &ReposeConfig,
     clumps: &[ClumpModel],
-) -> Result<(World, Vec<usize>, usize, f64, f64)> {
+) -> Result<(World, Vec<usize>, WallId, f64, f64)> {
     let clump = clumps
         .iter()
         .min_by(|a, b| a.mass.total_cmp(&b.mass))
@@ -514,11 +514,12 @@ pub fn run_repose_mixed(
                 let filled = factories[0].done();
                 if (filled && calm_checks >= 3) || w.time >= cfg.settle.fill_cap {
                     lift_start = w.time;
-                    w.walls[cyl].motion = Motion::translate(
+                    let lift = Motion::translate(
                         [0.0, 0.0, cfg.cylinder.lift_speed],
                         w.time,
                         w.time + lift_time,
                     );
+                    w.walls.set_motion(cyl, lift)?;
                     phase = Phase::Lift;
                     if let Some(v) = vtk.as_mut() {
                         v.write(&w, true)?; // the filled cylinder, every sphere
@@ -526,7 +527,7 @@ pub fn run_repose_mixed(
                 }
             }
             Phase::Lift => {
-                let rim = cfg.cylinder.lift_speed * (w.time - lift_start);
+                let rim = w.walls.displacement(cyl).z;
                 if w.time >= lift_start + lift_time || rim > pile_top(&w) + w.skin {
                     phase = Phase::Settle;
                 }

@@ -229,7 +229,7 @@ pub fn fits(world: &World, seed_type: usize, p: &Vec3, q: &UnitQuaternion<f64>) 
         return false;
     }
     for (w, wall) in world.walls.iter().enumerate() {
-        let pose = &world.wall_pose[w];
+        let pose = &world.walls.poses()[w];
         for k in 0..t.sphere_count {
             let x = p + probe.rot * probe.centers[k];
             if wall.hit(pose, &x, probe.radii[k], 0.0).is_some() {

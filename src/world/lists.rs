@@ -172,7 +172,7 @@ impl World {
         if wall.motion.is_fixed() {
             return 0.0;
         }
-        let now = &self.wall_pose[w];
+        let now = &self.walls.pose[w];
         let extent = wall.shape.extent_about(&from.pivot);
         reach(
             &(from.displacement - now.displacement),
@@ -188,8 +188,8 @@ impl World {
     /// than the margin since their last sync. One pass over the seeds.
     fn advance_paths(&mut self, full: bool, fresh: &[bool]) -> Vec<bool> {
         for w in 0..self.walls.len() {
-            self.wall_path[w] += self.wall_displacement(w, &self.wall_last[w]);
-            self.wall_last[w] = self.wall_pose[w];
+            self.walls.path[w] += self.wall_displacement(w, &self.walls.last[w]);
+            self.walls.last[w] = self.walls.pose[w];
         }
         use rayon::prelude::*;
         let b = &mut self.bodies;
@@ -222,7 +222,7 @@ impl World {
         let resync = self.advance_paths(full, &fresh);
         let mesh_moved = (0..self.walls.len()).any(|w| {
             matches!(self.walls[w].shape, WallShape::Mesh(_))
-                && self.wall_displacement(w, &self.wall_sync[w]) > self.margin
+                && self.wall_displacement(w, &self.walls.sync[w]) > self.margin
         });
         let added = fresh.iter().any(|f| *f);
         let removed = self.sync_needed;
@@ -233,7 +233,7 @@ impl World {
         // the broad phase (serial, on this thread) and the seed blocks' stale check (on the
         // pool) at once
         let (rapier, watch) = (&mut self.rapier, &mut self.watch);
-        let (bodies, types, wall_pose) = (&self.bodies, &self.seed_types, &self.wall_pose);
+        let (bodies, types, wall_pose) = (&self.bodies, &self.seed_types, &self.walls.pose);
         let mut check = || stale_seed_keys(watch, bodies, types, full);
         let (events, stale) = match synced {
             true => rayon::join(
@@ -258,13 +258,13 @@ impl World {
         let built_before = self.blocks_built;
         let half = 0.5 * self.skin;
         let wall_moved: Vec<bool> = (0..self.walls.len())
-            .map(|w| full || self.wall_displacement(w, &self.wall_ref[w]) > half)
+            .map(|w| full || self.wall_displacement(w, &self.walls.reference[w]) > half)
             .collect();
         let seeds = self.refresh_seed_blocks(stale, &seed_change);
         let walls = self.refresh_wall_blocks(&wall_change, &wall_moved);
         for (w, m) in wall_moved.iter().enumerate() {
             if *m {
-                self.wall_ref[w] = self.wall_pose[w];
+                self.walls.reference[w] = self.walls.pose[w];
             }
         }
         // also when bodies were added: every body needs its (possibly empty) entry range
@@ -415,7 +415,7 @@ impl World {
         }
         let ta = &self.seed_types[bd.seed_type[ia] as usize];
         let tb = &self.seed_types[bd.seed_type[ib] as usize];
-        let coeff = (ta.material * self.materials.len() + tb.material) as u32;
+        let coeff = self.materials.pair_index(ta.material, tb.material);
         let (fa, fb) = (ta.first_sphere as u32, tb.first_sphere as u32);
         let (c, r) = (&self.sphere_centers, &self.sphere_radii);
         let pairs: Vec<SpherePair> = local
@@ -445,7 +445,7 @@ impl World {
     ) -> (Watch, Option<PairBlock<WallPair>>) {
         let (coeff, pairs, budget) = self.wall_pairs_of(w as usize, i as usize);
         let path0 = self.bodies.path[i as usize];
-        let paths = path0 + self.wall_path[w as usize];
+        let paths = path0 + self.walls.path[w as usize];
         let watch = Watch {
             key: (w, i),
             at: BuiltPose::default(),
@@ -463,7 +463,7 @@ impl World {
     /// b plus half a skin.
     fn wall_pairs_of(&self, w: usize, i: usize) -> (u32, Vec<WallPair>, f64) {
         let wall = &self.walls[w];
-        let pose = &self.wall_pose[w];
+        let pose = &self.walls.pose[w];
         let t = &self.seed_types[self.bodies.seed_type[i] as usize];
         let reach = self.skin;
         let (pos, rot) = (self.bodies.pos[i], self.bodies.rot[i]);
@@ -476,7 +476,7 @@ impl World {
             }
             WallShape::CylinderInner { .. } => wall.hit(pose, x, r, reach).is_some(),
         };
-        let coeff = (t.material * self.materials.len() + wall.material) as u32;
+        let coeff = self.materials.pair_index(t.material, wall.material);
         let half = 0.5 * self.skin;
         if !near(&pos, t.bounding_radius) {
             // `near` grows with the radius for planes and cylinders (a distance test)
@@ -516,7 +516,7 @@ impl World {
                 self.bodies.ref_q[i] = self.bodies.q[i];
             }
         }
-        self.wall_sync.clone_from(&self.wall_pose);
+        self.walls.sync.clone_from(&self.walls.pose);
         self.sync_needed = false;
     }
 }

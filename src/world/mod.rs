@@ -2,19 +2,20 @@
 //! colliders for machine meshes, the broad phase), the flat state arrays the contact loop and
 //! the integrator work on, the walls and the contact lists.
 
+mod bodies;
 pub mod factory;
 mod lists;
+pub mod material_table;
 pub mod motion;
 mod sleep;
 pub mod stl;
+pub mod wall_set;
 pub mod walls;
 
 use std::collections::BTreeSet;
 
 use nalgebra::{Matrix3, Translation3, UnitQuaternion};
-use rapier3d_f64::dynamics::{
-    IntegrationParameters, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
-};
+use rapier3d_f64::dynamics::{IntegrationParameters, RigidBodyBuilder, RigidBodySet};
 use rapier3d_f64::geometry::{
     BroadPhaseBvh, BroadPhasePairEvent, ColliderBuilder, ColliderHandle, ColliderSet, SharedShape,
 };
@@ -24,12 +25,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingOptions;
-use crate::contact::neighbours::{BodyView, BuiltPose, Incidence, PairBlock, SpherePair, WallPair};
+use crate::contact::neighbours::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
 use crate::contact::tree::SphereTree;
 use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
+pub use bodies::Bodies;
+use bodies::NewBody;
+pub use material_table::{MaterialId, MaterialTable};
 pub use motion::{Motion, WallPose};
+pub use wall_set::{WallId, Walls};
 pub use walls::{Wall, WallShape, WallSpec};
 
 /// Contact-law options of a world (recorded with every run).
@@ -150,65 +155,6 @@ pub struct SeedType {
     pub shape: SharedShape,
 }
 
-/// Flat per-body state (structure of arrays); index = body id.
-#[derive(Clone, Debug, Default)]
-pub struct Bodies {
-    /// Seed type of each body.
-    pub seed_type: Vec<u32>,
-    /// Centre of mass (m).
-    pub pos: Vec<Vec3>,
-    /// Orientation (body -> world).
-    pub q: Vec<UnitQuaternion<f64>>,
-    /// Rotation matrix of `q`.
-    pub rot: Vec<Matrix3<f64>>,
-    /// Velocity (m/s).
-    pub vel: Vec<Vec3>,
-    /// Angular momentum, world frame (kg m^2/s).
-    pub ang_mom: Vec<Vec3>,
-    /// Angular velocity, world frame (rad/s).
-    pub omega: Vec<Vec3>,
-    /// Force accumulator (N).
-    pub force: Vec<Vec3>,
-    /// Torque accumulator (N m), without the constant-directional rolling torques.
-    pub torque: Vec<Vec3>,
-    /// Constant-directional rolling torque accumulator (N m).
-    pub rolling: Vec<Vec3>,
-    /// Rolling holding budget: sum of mu_r R_r |F_n| over the body's contacts (N m).
-    pub rolling_budget: Vec<f64>,
-    /// Mass (kg).
-    pub mass: Vec<f64>,
-    /// Principal inertia (kg m^2).
-    pub inertia: Vec<Vec3>,
-    /// False once a body has been removed (left the domain).
-    pub alive: Vec<bool>,
-    /// Position at the last broad-phase (Rapier) sync.
-    pub ref_pos: Vec<Vec3>,
-    /// Orientation at the last broad-phase sync.
-    pub ref_q: Vec<UnitQuaternion<f64>>,
-    /// Accumulated path (m): a bound of how far any sphere of the body has moved since it was added.
-    pub path: Vec<f64>,
-    /// Position when the path was last advanced.
-    pub last_pos: Vec<Vec3>,
-    /// Orientation when the path was last advanced.
-    pub last_q: Vec<UnitQuaternion<f64>>,
-    /// The Rapier rigid body.
-    pub handle: Vec<RigidBodyHandle>,
-    /// The Rapier compound collider.
-    pub collider: Vec<ColliderHandle>,
-    /// Skipped while at rest (see `SleepOptions`).
-    pub asleep: Vec<bool>,
-    /// Consecutive steps the body has been calm (see `SleepOptions`).
-    pub calm_steps: Vec<u32>,
-}
-
-impl Bodies {
-    /// Pose of body b in body a's frame: x_a = rot x_b + shift.
-    #[inline]
-    pub fn relative_pose(&self, a: usize, b: usize) -> BuiltPose {
-        BuiltPose::of(&self.rot[a], &self.pos[a], &self.rot[b], &self.pos[b])
-    }
-}
-
 /// Who owns a Rapier collider.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Owner {
@@ -241,10 +187,8 @@ pub struct World {
     margin: f64,
     /// Force-law options.
     pub options: ContactOptions,
-    /// Materials.
-    pub materials: Vec<Material>,
-    interactions: Vec<Option<Interaction>>,
-    pub(crate) coeffs: Vec<PairCoefficients>,
+    /// Materials, their interactions and pair coefficients.
+    pub materials: MaterialTable,
     /// Seed types.
     pub seed_types: Vec<SeedType>,
     /// Surface-sphere centres of all seed types, body frame (flat).
@@ -253,23 +197,8 @@ pub struct World {
     pub sphere_radii: Vec<f64>,
     /// Body state.
     pub bodies: Bodies,
-    /// Walls.
-    pub walls: Vec<Wall>,
-    /// Wall poses at the last rebuild of their blocks.
-    wall_ref: Vec<WallPose>,
-    /// Wall poses at the last broad-phase sync.
-    wall_sync: Vec<WallPose>,
-    /// Current wall poses.
-    pub wall_pose: Vec<WallPose>,
-    /// Each wall's accumulated path: a bound of how far any of its points near the seeds has
-    /// moved since the start (zero for a wall that never moves).
-    pub(crate) wall_path: Vec<f64>,
-    /// Wall poses when their paths were last advanced.
-    wall_last: Vec<WallPose>,
-    /// Force the seeds exert on each wall in the last step (N).
-    pub wall_force: Vec<Vec3>,
-    /// Torque the seeds exert on each wall about its current pivot in the last step (N m).
-    pub wall_torque: Vec<Vec3>,
+    /// Walls: shapes, motions, poses, paths and loads.
+    pub walls: Walls,
     rapier: RapierParts,
     /// Sphere pairs of touching-or-near bodies, one block per body pair (sorted by key).
     pub pairs: Vec<PairBlock<SpherePair>>,
@@ -324,21 +253,12 @@ impl World {
             skin,
             margin: DEFAULT_MARGIN_SKINS * skin,
             options,
-            materials: vec![],
-            interactions: vec![],
-            coeffs: vec![],
+            materials: MaterialTable::new(options.attractive),
             seed_types: vec![],
             sphere_centers: vec![],
             sphere_radii: vec![],
             bodies: Bodies::default(),
-            walls: vec![],
-            wall_ref: vec![],
-            wall_sync: vec![],
-            wall_pose: vec![],
-            wall_path: vec![],
-            wall_last: vec![],
-            wall_force: vec![],
-            wall_torque: vec![],
+            walls: Walls::default(),
             rapier: RapierParts {
                 bodies: RigidBodySet::new(),
                 colliders: ColliderSet::new(),
@@ -367,85 +287,24 @@ impl World {
         })
     }
 
-    /// Add a material; returns its index. Names must be unique.
-    pub fn add_material(&mut self, m: Material) -> Result<usize> {
-        m.validate(&format!("materials.{}", m.name))?;
-        if self.material_index(&m.name).is_some() {
-            return Err(Error::invalid(format!(
-                "material `{}` defined twice",
-                m.name
-            )));
-        }
-        self.materials.push(m);
-        let n = self.materials.len();
-        let mut table = vec![None; n * n];
-        for i in 0..n - 1 {
-            for j in 0..n - 1 {
-                table[i * n + j] = self.interactions[i * (n - 1) + j].clone();
-            }
-        }
-        self.interactions = table;
-        self.refresh_coefficients();
-        Ok(n - 1)
+    /// Add a material; returns its id. Names must be unique.
+    pub fn add_material(&mut self, m: Material) -> Result<MaterialId> {
+        self.materials.add(m)
     }
 
-    /// Index of a material by name.
-    pub fn material_index(&self, name: &str) -> Option<usize> {
-        self.materials.iter().position(|m| m.name == name)
+    /// A material by name.
+    pub fn material_index(&self, name: &str) -> Option<MaterialId> {
+        self.materials.find(name)
     }
 
     /// Set the interaction of two materials (both orders).
     pub fn set_interaction(&mut self, it: Interaction) -> Result<()> {
-        it.validate(&format!("interactions.{}-{}", it.a, it.b))?;
-        let find = |n: &str| {
-            self.material_index(n)
-                .ok_or_else(|| Error::invalid(format!("interaction names unknown material `{n}`")))
-        };
-        let (a, b) = (find(&it.a)?, find(&it.b)?);
-        let n = self.materials.len();
-        self.interactions[a * n + b] = Some(it.clone());
-        self.interactions[b * n + a] = Some(it);
-        self.refresh_coefficients();
-        Ok(())
-    }
-
-    fn refresh_coefficients(&mut self) {
-        let n = self.materials.len();
-        let nothing = Interaction {
-            a: String::new(),
-            b: String::new(),
-            restitution: 1.0,
-            static_friction: 0.0,
-            rolling_friction: 0.0,
-            cohesion: 0.0,
-        };
-        self.coeffs = (0..n * n)
-            .map(|k| {
-                let it = self.interactions[k].as_ref().unwrap_or(&nothing);
-                PairCoefficients::new(
-                    &self.materials[k / n],
-                    &self.materials[k % n],
-                    it,
-                    self.options.attractive,
-                )
-            })
-            .collect();
+        self.materials.set_interaction(it)
     }
 
     /// Coefficients of a material pair.
     pub fn coefficients(&self, a: usize, b: usize) -> &PairCoefficients {
-        &self.coeffs[a * self.materials.len() + b]
-    }
-
-    /// Check that every pair of materials in use has an interaction.
-    fn check_interaction(&self, a: usize, b: usize) -> Result<()> {
-        if self.interactions[a * self.materials.len() + b].is_none() {
-            return Err(Error::invalid(format!(
-                "no interaction between `{}` and `{}`",
-                self.materials[a].name, self.materials[b].name
-            )));
-        }
-        Ok(())
+        self.materials.coefficients(a, b)
     }
 
     /// Add a seed type from a clump model and a material name; returns its index.
@@ -458,6 +317,7 @@ impl World {
         let mi = self.material_index(material).ok_or_else(|| {
             Error::invalid(format!("seed type `{name}`: unknown material `{material}`"))
         })?;
+        let mi = mi.index();
         if clump.spheres.is_empty()
             || !(clump.mass > 0.0)
             || clump.principal_inertia.iter().any(|&i| !(i > 0.0))
@@ -500,17 +360,18 @@ impl World {
         Ok(self.seed_types.len() - 1)
     }
 
-    /// Add a wall; meshes also get a Rapier collider for the broad phase. Returns its index.
+    /// Add a wall; meshes also get a Rapier collider for the broad phase. Returns its id.
     pub fn add_wall(
         &mut self,
         name: &str,
         shape: WallShape,
         material: &str,
         motion: Motion,
-    ) -> Result<usize> {
+    ) -> Result<WallId> {
         let mi = self.material_index(material).ok_or_else(|| {
             Error::invalid(format!("wall `{name}`: unknown material `{material}`"))
         })?;
+        let mi = mi.index();
         motion.validate(&format!("walls.{name}.motion"))?;
         let w = self.walls.len() as u32;
         let handle = if let WallShape::Mesh(m) = &shape {
@@ -524,22 +385,15 @@ impl World {
             None
         };
         self.rapier.wall_colliders.push(handle);
-        let p = motion.pose(self.time);
-        self.walls.push(Wall {
+        let wall = Wall {
             name: name.into(),
             shape,
             material: mi,
             motion,
-        });
-        self.wall_ref.push(p);
-        self.wall_sync.push(p);
-        self.wall_pose.push(p);
-        self.wall_path.push(0.0);
-        self.wall_last.push(p);
-        self.wall_force.push(Vec3::zeros());
-        self.wall_torque.push(Vec3::zeros());
+        };
+        let id = self.walls.push(wall, self.time);
         self.lists_valid = false;
-        Ok(w as usize)
+        Ok(id)
     }
 
     fn set_owner(&mut self, h: ColliderHandle, o: Owner) {
@@ -564,9 +418,9 @@ impl World {
             .get(seed_type)
             .ok_or_else(|| Error::invalid(format!("no seed type {seed_type}")))?;
         for w in &self.walls {
-            self.check_interaction(t.material, w.material)?;
+            self.materials.check_interaction(t.material, w.material)?;
         }
-        self.check_interaction(t.material, t.material)?;
+        self.materials.check_interaction(t.material, t.material)?;
         let inertia = Vec3::from(t.clump.principal_inertia);
         let mass = t.clump.mass;
         let rb = RigidBodyBuilder::dynamic()
@@ -582,32 +436,17 @@ impl World {
         );
         let id = self.bodies.pos.len();
         self.set_owner(collider, Owner::Seed(id as u32));
-        let rot = q.to_rotation_matrix().into_inner();
-        let ang_mom = rot * inertia.component_mul(&(rot.transpose() * omega));
-        let b = &mut self.bodies;
-        b.seed_type.push(seed_type as u32);
-        b.pos.push(pos);
-        b.q.push(q);
-        b.rot.push(rot);
-        b.vel.push(vel);
-        b.ang_mom.push(ang_mom);
-        b.omega.push(omega);
-        b.force.push(Vec3::zeros());
-        b.torque.push(Vec3::zeros());
-        b.rolling.push(Vec3::zeros());
-        b.rolling_budget.push(0.0);
-        b.mass.push(mass);
-        b.inertia.push(inertia);
-        b.alive.push(true);
-        b.ref_pos.push(pos);
-        b.ref_q.push(q);
-        b.path.push(0.0);
-        b.last_pos.push(pos);
-        b.last_q.push(q);
-        b.handle.push(handle);
-        b.collider.push(collider);
-        b.asleep.push(false);
-        b.calm_steps.push(0);
+        self.bodies.push(NewBody {
+            seed_type: seed_type as u32,
+            pos,
+            q,
+            vel,
+            omega,
+            mass,
+            inertia,
+            handle,
+            collider,
+        });
         self.fresh.resize(id + 1, false);
         self.fresh[id] = true;
         Ok(id)

@@ -75,7 +75,7 @@ impl World {
             let still = match wall {
                 Some((k, still)) if k == w => still,
                 _ => {
-                    let (spec, pose) = (&self.walls[w as usize], &self.wall_pose[w as usize]);
+                    let (spec, pose) = (&self.walls[w as usize], &self.walls.pose[w as usize]);
                     let still = WallState::of(spec, pose, self.time).is_still();
                     wall = Some((w, still));
                     still
