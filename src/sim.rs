@@ -2,10 +2,10 @@
 //! neighbour-list upkeep, the contact law over the flat pair lists, the second half kick, and
 //! the blow-up checks.
 
-use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
-use crate::contact::neighbours::{
+use crate::contact::fine_search::{
     sphere_gap, BlockTotal, BuiltPose, Listed, PairBlock, SpherePair, WallPair,
 };
+use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
 use crate::error::{Error, Result};
 use crate::integrate;
 use crate::material::PairCoefficients;

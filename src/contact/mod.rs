@@ -1,5 +1,8 @@
-//! Contacts: the force law (pure functions) and the neighbour lists that feed it.
+//! Contacts: the force law (pure functions) and the fine search that feeds it: the sphere pairs
+//! of two clumps within a skin (`fine_search`), over their bounding-sphere trees (`tree`). The
+//! broad search (body pairs) and the contact lists' upkeep are the world's
+//! (`world/contact_lists.rs`).
 
+pub mod fine_search;
 pub mod law;
-pub mod neighbours;
 pub mod tree;

@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, UnitQuaternion};
 use rapier3d_f64::dynamics::RigidBodyHandle;
 use rapier3d_f64::geometry::ColliderHandle;
 
-use crate::contact::neighbours::BuiltPose;
+use crate::contact::fine_search::BuiltPose;
 use crate::Vec3;
 
 /// Flat per-body state (structure of arrays); index = body id.

@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::World;
-use crate::contact::neighbours::spheres_overlap;
+use crate::contact::fine_search::spheres_overlap;
 use crate::error::{check_non_negative, check_positive, Error, Result};
 use crate::Vec3;
 

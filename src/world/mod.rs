@@ -3,8 +3,8 @@
 //! the integrator work on, the walls and the contact lists.
 
 mod bodies;
+mod contact_lists;
 pub mod factory;
-mod lists;
 pub mod material_table;
 pub mod motion;
 mod sleep;
@@ -24,8 +24,8 @@ use rapier3d_f64::parry::math::{Pose, Vector as PVec};
 use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
+use crate::contact::fine_search::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
 use crate::contact::law::RollingOptions;
-use crate::contact::neighbours::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
 use crate::contact::tree::SphereTree;
 use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
@@ -217,9 +217,9 @@ pub struct World {
     /// Blocks (body pairs or wall-body pairs) searched so far.
     pub blocks_built: u64,
     /// Validity records of the seed-pair blocks, one per candidate pair.
-    watch: lists::Records,
+    watch: contact_lists::Records,
     /// Validity records of the wall blocks, one per candidate pair.
-    wall_watch: lists::Records,
+    wall_watch: contact_lists::Records,
     /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
     pub rebuild_every_step: bool,
     pub(crate) lists_valid: bool,

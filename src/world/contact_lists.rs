@@ -1,4 +1,4 @@
-//! Keeping the contact lists valid from step to step.
+//! The broad search and the contact lists: keeping the lists valid from step to step.
 //!
 //! Two levels, each with its own tolerance:
 //! - **Body pairs (Rapier's broad phase).** Each seed's AABB is loosened by `skin / 2 + margin`;
@@ -21,7 +21,7 @@ use nalgebra::{Translation3, UnitQuaternion};
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Bodies, Owner, RapierParts, SeedType, WallPose, World};
-use crate::contact::neighbours::{
+use crate::contact::fine_search::{
     gap_down, merge_by_key, sphere_gap, sphere_pairs_within, BuiltPose, History, Incidence, Listed,
     PairBlock, SpherePair, WallPair,
 };

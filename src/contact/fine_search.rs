@@ -1,4 +1,4 @@
-//! Neighbour lists: the sphere pairs (and sphere-wall pairs) that may touch before the next
+//! The fine search and its neighbour lists: the sphere pairs (and sphere-wall pairs) that may touch before the next
 //! rebuild, found per candidate body pair by traversing the two clumps' sphere trees together.
 //!
 //! The lists carry the contact history (tangential displacement, rolling spring), which
