@@ -5,10 +5,11 @@
 use crate::contact::fine_search::{
     sphere_gap, BlockTotal, BuiltPose, Listed, PairBlock, SpherePair, WallPair,
 };
-use crate::contact::law::{contact_force, reduced, ContactInput, ContactOutput, RollingOptions};
+use crate::contact::law::{
+    contact_force, reduced, ContactInput, ContactOutput, PairCoefficients, RollingOptions,
+};
 use crate::error::{Error, Result};
 use crate::integrate;
-use crate::material::PairCoefficients;
 use crate::world::factory::Factory;
 use crate::world::walls::WallState;
 use crate::world::World;

@@ -93,7 +93,7 @@ def primes_above(n, count):
 
 
 def rayleigh_step(r):
-    """Rayleigh time step of a peanut sphere of radius r (same formula as src/material.rs)."""
+    """Rayleigh time step of a peanut sphere of radius r (same formula as src/material/time_step.rs)."""
     return math.pi * r * math.sqrt(SEED["density"] / SEED["shear"]) / (0.1631 * SEED["nu"] + 0.8766)
 
 
