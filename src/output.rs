@@ -68,49 +68,54 @@ impl VtkBinary {
     }
 }
 
-/// Binary VTK polydata of every surface sphere: points, radius, body id, velocity (glyph them
-/// with a sphere source scaled by `radius` in ParaView).
+/// Binary VTK polydata of every surface sphere: points, radius, body id, seed type, velocity at
+/// the sphere's centre and the seed's angular velocity (glyph them with a sphere source scaled
+/// by `radius` in ParaView).
 pub fn vtk_spheres(world: &World) -> Vec<u8> {
-    let (mut pts, mut rad, mut ids, mut vel) = (vec![], vec![], vec![], vec![]);
+    let (mut pts, mut rad, mut ids, mut types) = (vec![], vec![], vec![], vec![]);
+    let (mut vel, mut omega) = (vec![], vec![]);
+    let b = &world.bodies;
     for i in world.alive_seeds() {
         for (x, r) in world.seed_spheres(i) {
             pts.push(x);
             rad.push(r);
             ids.push(i);
-            vel.push(world.bodies.vel[i] + world.bodies.omega[i].cross(&(x - world.bodies.pos[i])));
+            types.push(b.seed_type[i] as usize);
+            vel.push(b.vel[i] + b.omega[i].cross(&(x - b.pos[i])));
+            omega.push(b.omega[i]);
         }
     }
     let mut v = VtkBinary::new(&format!("clumpdem spheres t={}", world.time), &pts);
     v.scalars("radius", &rad);
     v.ints("body_id", &ids);
     v.vector_data("velocity", &vel);
+    v.ints("seed_type", &types);
+    v.vector_data("angular_velocity", &omega);
     v.bytes
 }
 
-/// Binary VTK polydata of the seeds' centres of mass: id, velocity, angular velocity and the
-/// three body axes (small: one point per seed).
+/// Binary VTK polydata of the seeds' centres of mass: id, velocity, angular velocity, the
+/// three body axes, the seed type and the contact force of the last step (N; gravity not
+/// included). Small: one point per seed.
 pub fn vtk_bodies(world: &World) -> Vec<u8> {
     let ids: Vec<usize> = world.alive_seeds().collect();
     let b = &world.bodies;
     let pts: Vec<Vec3> = ids.iter().map(|&i| b.pos[i]).collect();
+    let of = |field: &[Vec3]| -> Vec<Vec3> { ids.iter().map(|&i| field[i]).collect() };
     let mut v = VtkBinary::new(&format!("clumpdem bodies t={}", world.time), &pts);
     v.ints("body_id", &ids);
-    v.vector_data(
-        "velocity",
-        &ids.iter().map(|&i| b.vel[i]).collect::<Vec<_>>(),
-    );
-    v.vector_data(
-        "angular_velocity",
-        &ids.iter().map(|&i| b.omega[i]).collect::<Vec<_>>(),
-    );
+    v.vector_data("velocity", &of(&b.vel));
+    v.vector_data("angular_velocity", &of(&b.omega));
     for (k, name) in ["axis_x", "axis_y", "axis_z"].iter().enumerate() {
-        v.vector_data(
-            name,
-            &ids.iter()
-                .map(|&i| b.rot[i].column(k).into_owned())
-                .collect::<Vec<_>>(),
-        );
+        let axis: Vec<Vec3> = ids
+            .iter()
+            .map(|&i| b.rot[i].column(k).into_owned())
+            .collect();
+        v.vector_data(name, &axis);
     }
+    let types: Vec<usize> = ids.iter().map(|&i| b.seed_type[i] as usize).collect();
+    v.ints("seed_type", &types);
+    v.vector_data("contact_force", &of(&b.force));
     v.bytes
 }
 
@@ -193,15 +198,30 @@ pub fn vtk_walls(world: &World, far: f64) -> String {
     s
 }
 
+/// The frame series a [`VtkWriter`] writes: file prefix and the simulated time of each frame.
+#[derive(Clone, Debug, Default)]
+struct Series {
+    /// Frames written: (frame number, simulated time in s).
+    frames: Vec<(usize, f64)>,
+}
+
 /// Writes numbered VTK frames into a folder: `bodies_NNNNN.vtk` (centres of mass) and
 /// `walls_NNNNN.vtk` every frame, and full `spheres_NNNNN.vtk` when asked (they are large).
+/// After every frame it rewrites, per series, a ParaView collection `bodies.pvd` and a file
+/// series `bodies.vtk.series` (and the same for `walls` and `spheres`) that give each frame its
+/// simulated time, so ParaView's time axis is the simulation's.
 pub struct VtkWriter {
     dir: PathBuf,
     frame: usize,
+    series: [Series; 3],
 }
 
+/// The three series, in the order of `VtkWriter::series`.
+const SERIES: [&str; 3] = ["bodies", "walls", "spheres"];
+
 impl VtkWriter {
-    /// A writer into `dir` (created; frames of an earlier run there are removed).
+    /// A writer into `dir` (created; frames and collections of an earlier run there are
+    /// removed).
     pub fn new(dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         for e in std::fs::read_dir(dir)
@@ -209,39 +229,88 @@ impl VtkWriter {
             .flatten()
         {
             let name = e.file_name().to_string_lossy().to_string();
-            let ours = ["bodies_", "walls_", "spheres_"]
+            let ours =
+                SERIES.iter().any(|p| name.starts_with(&format!("{p}_"))) && name.ends_with(".vtk");
+            let collection = SERIES
                 .iter()
-                .any(|p| name.starts_with(p));
-            if ours && name.ends_with(".vtk") {
+                .any(|p| name == format!("{p}.pvd") || name == format!("{p}.vtk.series"));
+            if ours || collection {
                 std::fs::remove_file(e.path()).map_err(|err| Error::io(e.path(), err))?;
             }
         }
         Ok(VtkWriter {
             dir: dir.to_path_buf(),
             frame: 0,
+            series: Default::default(),
         })
     }
 
-    /// Write the next frame, with every sphere when `spheres`.
+    /// Write the next frame, with every sphere when `spheres`, and the collections.
     pub fn write(&mut self, world: &World, spheres: bool) -> Result<()> {
         let f = self.frame;
+        let name = |s: &str| format!("{s}_{f:05}.vtk");
+        write_atomic(&self.dir.join(name("bodies")), &vtk_bodies(world))?;
         write_atomic(
-            &self.dir.join(format!("bodies_{f:05}.vtk")),
-            &vtk_bodies(world),
-        )?;
-        write_atomic(
-            &self.dir.join(format!("walls_{f:05}.vtk")),
+            &self.dir.join(name("walls")),
             vtk_walls(world, 0.2).as_bytes(),
         )?;
+        self.series[0].frames.push((f, world.time));
+        self.series[1].frames.push((f, world.time));
         if spheres {
-            write_atomic(
-                &self.dir.join(format!("spheres_{f:05}.vtk")),
-                &vtk_spheres(world),
-            )?;
+            write_atomic(&self.dir.join(name("spheres")), &vtk_spheres(world))?;
+            self.series[2].frames.push((f, world.time));
         }
         self.frame += 1;
+        self.write_collections()
+    }
+
+    /// Rewrite `<series>.pvd` and `<series>.vtk.series` for every series with a frame.
+    fn write_collections(&self) -> Result<()> {
+        for (prefix, s) in SERIES.iter().zip(&self.series) {
+            if s.frames.is_empty() {
+                continue;
+            }
+            let files: Vec<(String, f64)> = s
+                .frames
+                .iter()
+                .map(|&(f, t)| (format!("{prefix}_{f:05}.vtk"), t))
+                .collect();
+            write_atomic(
+                &self.dir.join(format!("{prefix}.pvd")),
+                pvd(&files).as_bytes(),
+            )?;
+            write_atomic(
+                &self.dir.join(format!("{prefix}.vtk.series")),
+                file_series(&files).as_bytes(),
+            )?;
+        }
         Ok(())
     }
+}
+
+/// A ParaView data collection (`.pvd`): one `DataSet` per file with its time.
+pub fn pvd(files: &[(String, f64)]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n",
+    );
+    for (name, t) in files {
+        let _ = writeln!(
+            s,
+            "    <DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{name}\"/>"
+        );
+    }
+    s + "  </Collection>\n</VTKFile>\n"
+}
+
+/// A ParaView file series (`.vtk.series`, JSON): each file with its time; ParaView opens it as
+/// one time-aware source of legacy VTK files.
+pub fn file_series(files: &[(String, f64)]) -> String {
+    let entries: Vec<serde_json::Value> = files
+        .iter()
+        .map(|(name, t)| serde_json::json!({ "name": name, "time": t }))
+        .collect();
+    let v = serde_json::json!({ "file-series-version": "1.0", "files": entries });
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
 }
 
 /// One row of the time series.

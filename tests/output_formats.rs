@@ -302,9 +302,12 @@ fn bodies_frame_round_trips() {
             ("VECTORS", "axis_x"),
             ("VECTORS", "axis_y"),
             ("VECTORS", "axis_z"),
+            ("SCALARS", "seed_type"),
+            ("VECTORS", "contact_force"),
         ]
     );
     assert_eq!(v.field("body_id").ty, "int");
+    assert_eq!(v.field("seed_type").values, [0.0; 4]);
     let b = &w.bodies;
     let vec3 = |name: &str, k: usize| -> [f64; 3] {
         let f = v.field(name);
@@ -327,11 +330,16 @@ fn bodies_frame_round_trips() {
             let want: [f64; 3] = b.rot[i].column(c).into_owned().map(f32_of).into();
             assert_eq!(vec3(axis, k), want, "seed {i} {axis}");
         }
+        assert_eq!(
+            vec3("contact_force", k),
+            <[f64; 3]>::from(b.force[i].map(f32_of))
+        );
     }
 }
 
 /// The spheres' file has one point per surface sphere of every seed (world position), with its
-/// radius, its seed's id and the velocity of the seed at the sphere's centre.
+/// radius, its seed's id and type, the velocity of the seed at the sphere's centre and the
+/// seed's angular velocity.
 #[test]
 fn spheres_frame_round_trips() {
     let w = general_world();
@@ -347,6 +355,9 @@ fn spheres_frame_round_trips() {
             let u = vel + om.cross(&(x - p));
             let got = &v.field("velocity").values[3 * k..3 * k + 3];
             assert_eq!(got, u.map(f32_of).as_slice());
+            let spin = &v.field("angular_velocity").values[3 * k..3 * k + 3];
+            assert_eq!(spin, om.map(f32_of).as_slice());
+            assert_eq!(v.field("seed_type").values[k], 0.0);
             k += 1;
         }
     }
@@ -476,13 +487,30 @@ fn vtk_writer_numbers_frames_and_clears_old_ones() {
     assert_eq!(
         names(&dir),
         [
+            "bodies.pvd",
+            "bodies.vtk.series",
             "bodies_00000.vtk",
             "bodies_00001.vtk",
+            "spheres.pvd",
+            "spheres.vtk.series",
             "spheres_00001.vtk",
+            "walls.pvd",
+            "walls.vtk.series",
             "walls_00000.vtk",
             "walls_00001.vtk"
         ]
     );
+    let pvd = std::fs::read_to_string(dir.join("spheres.pvd")).unwrap();
+    let sets: Vec<&str> = pvd.lines().filter(|l| l.contains("<DataSet")).collect();
+    assert_eq!(sets.len(), 1, "{pvd}");
+    assert!(sets[0].contains("file=\"spheres_00001.vtk\"") && sets[0].contains("timestep=\"0e0\""));
+    let series: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("bodies.vtk.series")).unwrap())
+            .unwrap();
+    let files = series["files"].as_array().unwrap();
+    assert_eq!(files.len(), 2);
+    assert_eq!(files[1]["name"], "bodies_00001.vtk");
+    assert_eq!(files[1]["time"].as_f64(), Some(w.time));
     assert_eq!(
         std::fs::read(dir.join("bodies_00001.vtk")).unwrap(),
         vtk_bodies(&w)

@@ -103,9 +103,12 @@ pub struct ReposeConfig {
     pub contact: ContactOptions,
     /// Rest criteria.
     pub settle: SettleConfig,
-    /// Interval of VTK frames of the seeds' centres (s); 0 for none. Frames of every sphere are
-    /// written when the cylinder starts to rise and at the end.
+    /// Interval of VTK frames of the seeds' centres and the walls (s); 0 for none. Frames of
+    /// every sphere are written when the cylinder starts to rise and at the end.
     pub vtk_interval: f64,
+    /// Interval of the frames that also hold every sphere (s), a multiple of `vtk_interval`
+    /// in effect (written with the next frame due); 0 for the lift and the end only.
+    pub vtk_sphere_interval: f64,
     /// Angle measurement.
     pub measure: MeasureConfig,
     /// Random seed (factory positions and orientations).
@@ -145,6 +148,7 @@ impl Default for ReposeConfig {
                 check_interval: 0.01,
             },
             vtk_interval: 0.05,
+            vtk_sphere_interval: 0.0,
             measure: MeasureConfig::default(),
             seed: 1,
         }
@@ -240,6 +244,14 @@ impl ReposeConfig {
         check_range(
             &f("vtk_interval"),
             self.vtk_interval,
+            0.0,
+            f64::INFINITY,
+            true,
+            false,
+        )?;
+        check_range(
+            &f("vtk_sphere_interval"),
+            self.vtk_sphere_interval,
             0.0,
             f64::INFINITY,
             true,
@@ -471,10 +483,15 @@ pub fn run_repose_mixed(
     let mut lost = 0;
     let mut calm_checks = 0;
     let mut settled = false;
+    let mut next_spheres = cfg.vtk_sphere_interval;
     loop {
         let last = sim::step(&mut w, &mut factories)?;
         if let Some(v) = vtk.as_mut().filter(|_| w.steps % vtk_every == 0) {
-            v.write(&w, false)?;
+            let spheres = cfg.vtk_sphere_interval > 0.0 && w.time >= next_spheres - 0.5 * dt;
+            if spheres {
+                next_spheres += cfg.vtk_sphere_interval;
+            }
+            v.write(&w, spheres)?;
         }
         if w.steps % check_every != 0 {
             continue;
