@@ -22,6 +22,9 @@ pub struct Args {
 /// Run `clumpdem identify`.
 pub fn run(a: Args) -> anyhow::Result<()> {
     let cfg = super::diagnose::load_config(a.config.as_deref())?;
+    for w in cfg.candidate_effects()?.1 {
+        eprintln!("warning: {w}");
+    }
     let sim = Simulator::new(cfg.lab.clone());
     let t = identifiability(&cfg, &sim, &plan(&a.plan)?)?;
     match a.json {

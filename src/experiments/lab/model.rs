@@ -34,10 +34,10 @@ impl SeedShape {
         }
     }
 
-    /// Number of spheres.
-    pub fn spheres(self) -> usize {
+    /// Number of spheres, where the kind of clump can be built at any count.
+    pub fn spheres(self) -> Option<usize> {
         match self {
-            SeedShape::Chain { spheres } | SeedShape::Peanut { spheres } => spheres,
+            SeedShape::Chain { spheres } | SeedShape::Peanut { spheres } => Some(spheres),
         }
     }
 

@@ -1,7 +1,10 @@
 //! The library of candidate effects that the base model lacks. Each has a fixed name (used by
-//! `synth` and `diagnose`), one parameter with its physical range, a reference value at which
-//! the loop simulates its sensitivities, and is off in the base model. [`apply`] switches an
-//! effect on in a [`LabModel`], so it reaches every experiment's config.
+//! `synth` and `diagnose`), one parameter, a range and a reference value written for the
+//! cheap 5-sphere model, and a rule ([`Relative`]) that carries them to any declared model
+//! ([`for_model`]): the effect's range and reference follow the model's own value of the
+//! parameter, are clipped to the parameter's physical limits, and an effect whose range is
+//! empty for this model (or that the model already has) is not applicable. [`apply`]
+//! switches an effect on in a [`LabModel`], so it reaches every experiment's config.
 
 use serde::{Deserialize, Serialize};
 
@@ -9,22 +12,35 @@ use crate::contact::law::{LeverArm, RollingModel};
 use crate::error::{Error, Result};
 use crate::experiments::lab::LabModel;
 
-/// One candidate effect.
+/// How an effect's range and reference follow the declared model's own value of the parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub enum Relative {
+    /// Shifted by the model's value minus the cheap model's value.
+    Offset,
+    /// Multiplied by the model's value over the cheap model's value.
+    Scale,
+}
+
+/// One candidate effect of the library.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct EffectSpec {
     /// Fixed name.
     pub name: &'static str,
     /// Its parameter's name (with unit), empty for `none`.
     pub parameter: &'static str,
-    /// Physical range that `synth` draws from (inclusive).
+    /// Range for the cheap 5-sphere model (inclusive); `synth` draws from the model's range.
     pub range: (f64, f64),
-    /// Value at which the loop simulates the effect's sensitivities.
+    /// Reference value for the cheap model, at which the loop simulates the sensitivities.
     pub reference: f64,
+    /// How range and reference follow the declared model.
+    pub relative: Relative,
+    /// Physical limits of the parameter (the model's range is clipped to them).
+    pub limits: (f64, f64),
     /// A switch (the parameter is 1, on) rather than a magnitude.
     pub switch: bool,
     /// Whole numbers only.
     pub integer: bool,
-    /// What it stands for.
+    /// What it stands for (`{base}` is the declared model's value).
     pub doc: &'static str,
 }
 
@@ -35,6 +51,8 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "",
         range: (0.0, 0.0),
         reference: 0.0,
+        relative: Relative::Offset,
+        limits: (0.0, 0.0),
         switch: true,
         integer: false,
         doc: "the declared base model",
@@ -44,6 +62,8 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "cohesion_j_m3",
         range: (5.0e3, 2.5e4),
         reference: 1.0e4,
+        relative: Relative::Offset,
+        limits: (0.0, 1.0e6),
         switch: false,
         integer: false,
         doc: "moisture bridges: EDEM linear cohesion k pi delta R* on seed-seed and seed-steel contacts",
@@ -53,6 +73,8 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "size_sd",
         range: (0.08, 0.2),
         reference: 0.15,
+        relative: Relative::Offset,
+        limits: (0.0, 0.5),
         switch: false,
         integer: false,
         doc: "seeds of several sizes (relative SD of size; 5 equally likely classes) instead of one",
@@ -62,6 +84,8 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "centre_of_mass",
         range: (1.0, 1.0),
         reference: 1.0,
+        relative: Relative::Offset,
+        limits: (0.0, 1.0),
         switch: true,
         integer: false,
         doc: "rolling torque lever = distance contact to centre of mass (EDEM) instead of sphere radius",
@@ -71,6 +95,8 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "elastic_plastic",
         range: (1.0, 1.0),
         reference: 1.0,
+        relative: Relative::Offset,
+        limits: (0.0, 1.0),
         switch: true,
         integer: false,
         doc: "elastic-plastic spring-dashpot rolling (Ai et al. 2011) instead of constant torque",
@@ -80,27 +106,33 @@ pub const EFFECTS: &[EffectSpec] = &[
         parameter: "spheres",
         range: (8.0, 12.0),
         reference: 9.0,
+        relative: Relative::Scale,
+        limits: (2.0, 1.0e5),
         switch: false,
         integer: true,
-        doc: "a smoother clump surface: more spheres per seed than the model's 5",
+        doc: "a smoother clump surface: more spheres per seed than the model's {base}",
     },
     EffectSpec {
         name: "wall_friction",
         parameter: "apparatus_static_friction",
         range: (0.7, 0.95),
         reference: 0.85,
+        relative: Relative::Offset,
+        limits: (0.0, 2.0),
         switch: false,
         integer: false,
-        doc: "seed-steel static friction of the repose cylinder and plate and the drum shell differing from the inclined-plane value",
+        doc: "seed-steel static friction of the repose cylinder and plate and the drum shell above the inclined-plane {base}",
     },
     EffectSpec {
         name: "restitution",
         parameter: "restitution_seed_steel",
         range: (0.6, 0.8),
         reference: 0.7,
+        relative: Relative::Offset,
+        limits: (0.01, 1.0),
         switch: false,
         integer: false,
-        doc: "seed-steel restitution differing from the declared value",
+        doc: "seed-steel restitution above the declared {base}",
     },
 ];
 
@@ -115,18 +147,128 @@ pub fn effect(name: &str) -> Result<&'static EffectSpec> {
     })
 }
 
-/// The base model's value of an effect's parameter (the effect off).
+/// The base model's value of an effect's parameter (the effect off); an error when the model
+/// has no such value (the sphere count of a clump file).
 pub fn base_value(name: &str, model: &LabModel) -> Result<f64> {
     Ok(match effect(name)?.name {
         "cohesion" => model.seed_seed.cohesion,
         "size_distribution" => model.size_sd,
-        "sphere_count" => model.seed.spheres() as f64,
+        "sphere_count" => model.seed.spheres().ok_or_else(|| {
+            Error::invalid("the seed is a clump file: its sphere count is fixed".to_string())
+        })? as f64,
         "wall_friction" => model
             .apparatus_static_friction
             .unwrap_or(model.seed_steel.static_friction),
         "restitution" => model.seed_steel.restitution,
         _ => 0.0,
     })
+}
+
+/// An effect of the library carried to one declared model: its range and reference follow
+/// the model's own value of the parameter.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ModelEffect {
+    /// Fixed name.
+    pub name: &'static str,
+    /// Its parameter's name (empty for `none`).
+    pub parameter: &'static str,
+    /// The declared model's value of the parameter (the effect off).
+    pub base: f64,
+    /// Range for this model (inclusive, within the physical limits).
+    pub range: (f64, f64),
+    /// Reference value for this model.
+    pub reference: f64,
+    /// A switch rather than a magnitude.
+    pub switch: bool,
+    /// Whole numbers only.
+    pub integer: bool,
+    /// What it stands for, with this model's value.
+    pub doc: String,
+}
+
+impl ModelEffect {
+    /// Bounds of the fitted amplitude a (parameter = base + a (reference - base)): from off
+    /// (0) to the top of the range.
+    pub fn amplitude_bounds(&self) -> (f64, f64) {
+        (
+            0.0,
+            (self.range.1 - self.base) / (self.reference - self.base),
+        )
+    }
+
+    /// The parameter value at amplitude `a` (whole for integer parameters).
+    pub fn value_at(&self, a: f64) -> f64 {
+        let v = match self.switch {
+            true => self.reference,
+            false => self.base + a * (self.reference - self.base),
+        };
+        match self.integer {
+            true => v.round(),
+            false => v,
+        }
+    }
+}
+
+/// Carry library value `v` (written for the cheap model, whose value is `cheap`) to a model
+/// whose value is `base`.
+fn carry(spec: &EffectSpec, v: f64, cheap: f64, base: f64) -> f64 {
+    match spec.relative {
+        Relative::Offset => base + (v - cheap),
+        Relative::Scale => v * base / cheap,
+    }
+}
+
+/// Effect `name` carried to `model`; an error naming the effect and its bounds when it is not
+/// applicable: its range is empty or inverted for this model, its reference does not move the
+/// parameter, or the model already has it.
+pub fn for_model(name: &str, model: &LabModel) -> Result<ModelEffect> {
+    let spec = effect(name)?;
+    let not = |why: String| {
+        Error::invalid(format!(
+            "effect `{name}` does not apply to this model: {why}"
+        ))
+    };
+    let base = base_value(name, model).map_err(|e| not(e.to_string()))?;
+    let cheap = base_value(name, &LabModel::cheap())?;
+    let (lo, hi) = spec.limits;
+    let mut range = (
+        carry(spec, spec.range.0, cheap, base).max(lo),
+        carry(spec, spec.range.1, cheap, base).min(hi),
+    );
+    let mut reference = carry(spec, spec.reference, cheap, base);
+    if spec.integer {
+        range = (range.0.ceil(), range.1.floor());
+        reference = reference.round();
+    }
+    let m = ModelEffect {
+        name: spec.name,
+        parameter: spec.parameter,
+        base,
+        range,
+        reference,
+        switch: spec.switch,
+        integer: spec.integer,
+        doc: spec.doc.replace("{base}", &format!("{base}")),
+    };
+    if spec.name == "none" {
+        return Ok(m);
+    }
+    if spec.switch {
+        return match apply(model, name, reference)? == *model {
+            true => Err(not("the model already has it".into())),
+            false => Ok(m),
+        };
+    }
+    let (a_lo, a_hi) = m.amplitude_bounds();
+    let ordered = range.0 <= range.1 && range.0 <= reference && reference <= range.1;
+    if !(ordered && a_hi.is_finite() && a_lo < a_hi && reference != base) {
+        return Err(not(format!(
+            "for the model's {} = {base}, its range [{}, {}] and reference {reference} leave \
+             amplitude bounds [{a_lo}, {a_hi}] (physical limits [{lo}, {hi}])",
+            spec.parameter, range.0, range.1
+        )));
+    }
+    Ok(m)
 }
 
 /// An effect with its parameter value, as `synth` writes it into the truth file and
@@ -158,4 +300,54 @@ pub fn apply(model: &LabModel, name: &str, value: f64) -> Result<LabModel> {
     }
     m.validate("model")?;
     Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::lab::SeedShape;
+
+    fn chain(spheres: usize) -> LabModel {
+        LabModel {
+            seed: SeedShape::Chain { spheres },
+            ..LabModel::cheap()
+        }
+    }
+
+    #[test]
+    fn the_cheap_model_gets_the_library_as_written() {
+        for spec in EFFECTS.iter().skip(1).filter(|s| !s.switch) {
+            let e = for_model(spec.name, &LabModel::cheap()).unwrap();
+            assert!((e.range.0 - spec.range.0).abs() < 1e-12, "{}", spec.name);
+            assert!((e.range.1 - spec.range.1).abs() < 1e-12, "{}", spec.name);
+            assert!(
+                (e.reference - spec.reference).abs() < 1e-12,
+                "{}",
+                spec.name
+            );
+        }
+    }
+
+    #[test]
+    fn sphere_count_follows_the_declared_sphere_count() {
+        let e = for_model("sphere_count", &chain(11)).unwrap();
+        assert_eq!((e.range, e.reference), ((18.0, 26.0), 20.0));
+        assert!(e.doc.contains("model's 11"), "{}", e.doc);
+        let (lo, hi) = e.amplitude_bounds();
+        assert!(lo == 0.0 && (hi - 15.0 / 9.0).abs() < 1e-12, "{lo} {hi}");
+    }
+
+    #[test]
+    fn an_effect_with_an_empty_range_for_the_model_does_not_apply() {
+        let mut m = LabModel::cheap();
+        m.seed_steel.restitution = 0.9;
+        let err = for_model("restitution", &m).unwrap_err().to_string();
+        assert!(
+            err.contains("`restitution`") && err.contains("range [1.01"),
+            "{err}"
+        );
+        m.contact.rolling.lever = LeverArm::CentreOfMass;
+        let err = for_model("rolling_lever_arm", &m).unwrap_err().to_string();
+        assert!(err.contains("already has it"), "{err}");
+    }
 }

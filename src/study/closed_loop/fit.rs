@@ -4,6 +4,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::error::{Error, Result};
+
 /// A linear problem in normalised units: rows are observations, `z` the normalised misfit of
 /// the reference prediction ((y - f0)/sigma), `columns` the normalised sensitivities, `prior`
 /// the prior SD of each coefficient (infinite: free), `group` the condition of each row.
@@ -19,6 +21,8 @@ pub struct Problem {
     pub bounds: Vec<(f64, f64)>,
     /// Condition index of each row (for leave-one-condition-out).
     pub group: Vec<usize>,
+    /// Name of each coefficient (for the errors).
+    pub names: Vec<String>,
 }
 
 /// A solved problem.
@@ -35,22 +39,51 @@ pub struct Solution {
 }
 
 impl Problem {
+    /// Fail unless every bound is ordered and not NaN, and the data and columns are finite;
+    /// the error names the coefficient.
+    pub fn check(&self) -> Result<()> {
+        let name = |j: usize| self.names.get(j).cloned().unwrap_or(format!("#{j}"));
+        for (j, &(lo, hi)) in self.bounds.iter().enumerate() {
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                return Err(Error::invalid(format!(
+                    "coefficient `{}`: bounds [{lo}, {hi}] are inverted or NaN",
+                    name(j)
+                )));
+            }
+        }
+        if let Some(j) =
+            (0..self.columns.len()).find(|&j| self.columns[j].iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::invalid(format!(
+                "coefficient `{}`: a sensitivity is not finite",
+                name(j)
+            )));
+        }
+        match self.z.iter().all(|v| v.is_finite()) {
+            true => Ok(()),
+            false => Err(Error::invalid(
+                "a normalised misfit is not finite".to_string(),
+            )),
+        }
+    }
+
     /// Solve on the rows where `keep` is true: ridge-regularised normal equations, then each
     /// coefficient clamped to its bounds and the others re-solved (one pass).
-    pub fn solve_rows(&self, keep: &[bool]) -> Vec<f64> {
+    pub fn solve_rows(&self, keep: &[bool]) -> Result<Vec<f64>> {
+        self.check()?;
         let p = self.columns.len();
         let mut fixed: Vec<Option<f64>> = vec![None; p];
         let mut beta = self.normal_solve(keep, &fixed);
         for (j, b) in beta.iter().enumerate() {
             let (lo, hi) = self.bounds[j];
-            if *b < lo || *b > hi {
-                fixed[j] = Some(b.clamp(lo, hi));
+            if *b < lo || *b > hi || b.is_nan() {
+                fixed[j] = Some(if *b > hi { hi } else { lo });
             }
         }
         if fixed.iter().any(Option::is_some) {
             beta = self.normal_solve(keep, &fixed);
         }
-        beta
+        Ok(beta)
     }
 
     /// Normal equations (X'X + diag(1/prior^2)) b = X'z over the kept rows, with some
@@ -107,26 +140,26 @@ impl Problem {
     }
 
     /// Fit on all rows, and on all but each condition in turn for the held-out residuals.
-    pub fn solve(&self) -> Solution {
+    pub fn solve(&self) -> Result<Solution> {
         let n = self.z.len();
-        let beta = self.solve_rows(&vec![true; n]);
+        let beta = self.solve_rows(&vec![true; n])?;
         let residuals = self.residuals(&beta);
         let mut held_out = vec![0.0; n];
         let groups = self.group.iter().copied().max().map_or(0, |g| g + 1);
         for g in 0..groups {
             let keep: Vec<bool> = self.group.iter().map(|&k| k != g).collect();
-            let b = self.solve_rows(&keep);
+            let b = self.solve_rows(&keep)?;
             let r = self.residuals(&b);
             for i in (0..n).filter(|&i| !keep[i]) {
                 held_out[i] = r[i];
             }
         }
-        Solution {
+        Ok(Solution {
             chi2: residuals.iter().map(|r| r * r).sum(),
             beta,
             residuals,
             held_out,
-        }
+        })
     }
 }
 
@@ -161,15 +194,36 @@ mod tests {
             prior: vec![f64::INFINITY],
             bounds: vec![(-10.0, 10.0)],
             group: (0..6).collect(),
+            names: vec!["slope".into()],
         };
-        let s = p.solve();
+        let s = p.solve().unwrap();
         assert!((s.beta[0] - 2.0).abs() < 1e-9 && s.chi2 < 1e-12);
         assert!(rms(&s.held_out) < 1e-9);
         let clamped = Problem {
             bounds: vec![(0.0, 1.0)],
-            ..p
+            ..p.clone()
         }
-        .solve();
+        .solve()
+        .unwrap();
         assert_eq!(clamped.beta[0], 1.0);
+    }
+
+    #[test]
+    fn inverted_or_nan_bounds_are_an_error_that_names_the_coefficient() {
+        let p = Problem {
+            z: vec![1.0, 2.0, 3.0],
+            columns: vec![vec![1.0, 1.0, 1.0]],
+            prior: vec![f64::INFINITY],
+            bounds: vec![(0.0, -0.5)],
+            group: vec![0, 1, 2],
+            names: vec!["sphere_count".into()],
+        };
+        let e = p.solve().unwrap_err().to_string();
+        assert!(e.contains("sphere_count") && e.contains("[0, -0.5]"), "{e}");
+        let nan = Problem {
+            bounds: vec![(0.0, f64::NAN)],
+            ..p
+        };
+        assert!(nan.solve().unwrap_err().to_string().contains("NaN"));
     }
 }

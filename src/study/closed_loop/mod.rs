@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::experiments::lab::{observable, LabConfig, LabModel};
 pub use data::{MeasuredData, Observation, RunKey};
-pub use effects::{apply, effect, EffectSpec, EffectValue, EFFECTS};
+pub use effects::{apply, effect, for_model, EffectSpec, EffectValue, ModelEffect, EFFECTS};
 use fit::{aic, bic, rms, Problem};
 
 /// A base parameter that the loop calibrates.
@@ -77,7 +77,9 @@ pub struct DiagnoseConfig {
     pub lab: LabConfig,
     /// The base parameters calibrated.
     pub parameters: Vec<BaseParameter>,
-    /// Candidate effects (names from the library; `none` is always included).
+    /// Candidate effects (names from the library; `none` is always included). Empty: every
+    /// library effect that applies to the declared model, the others left out with a warning;
+    /// a named effect that does not apply is an error.
     pub effects: Vec<String>,
     /// BIC units by which an effect must beat `none`.
     pub bic_margin: f64,
@@ -99,7 +101,7 @@ impl Default for DiagnoseConfig {
                 p("seed_seed.static_friction", 0.1, 0.15, (0.1, 1.0)),
                 p("seed_seed.rolling_friction", 0.15, 0.15, (0.02, 1.0)),
             ],
-            effects: EFFECTS.iter().skip(1).map(|e| e.name.to_string()).collect(),
+            effects: vec![],
             bic_margin: 2.0,
             verify: true,
         }
@@ -127,10 +129,25 @@ impl DiagnoseConfig {
                 )));
             }
         }
-        for e in &self.effects {
-            effect(e)?;
+        self.candidate_effects().map(|_| ())
+    }
+
+    /// The candidate effects carried to the declared model, and a warning for each library
+    /// effect left out because it does not apply (checked before any simulation).
+    pub fn candidate_effects(&self) -> Result<(Vec<ModelEffect>, Vec<String>)> {
+        let m = &self.lab.model;
+        if !self.effects.is_empty() {
+            let named = self.effects.iter().map(|e| for_model(e, m));
+            return Ok((named.collect::<Result<_>>()?, vec![]));
         }
-        Ok(())
+        let (mut kept, mut warnings) = (vec![], vec![]);
+        for spec in EFFECTS.iter().skip(1) {
+            match for_model(spec.name, m) {
+                Ok(e) => kept.push(e),
+                Err(e) => warnings.push(format!("{e}; left out")),
+            }
+        }
+        Ok((kept, warnings))
     }
 }
 
@@ -257,6 +274,8 @@ pub struct Diagnosis {
     pub residuals_after: Vec<f64>,
     /// Runs that failed to simulate.
     pub failures: Vec<String>,
+    /// Library effects left out because they do not apply to the declared model.
+    pub warnings: Vec<String>,
 }
 
 /// The normalising SD of each observation: its uncertainty combined with the lab's scatter.
@@ -290,8 +309,8 @@ pub fn shared_models(cfg: &DiagnoseConfig) -> Result<Vec<LabModel>> {
     for p in &cfg.parameters {
         out.push(base_set(m0, &p.name, base_get(m0, &p.name)? + p.step)?);
     }
-    for e in &cfg.effects {
-        out.push(apply(m0, e, effect(e)?.reference)?);
+    for e in cfg.candidate_effects()?.0 {
+        out.push(apply(m0, e.name, e.reference)?);
     }
     Ok(out)
 }
@@ -387,8 +406,8 @@ pub fn identifiability(
         columns.push(format!("{} {:+}", p.name, p.step));
         shifts.push(over(col, p.step));
     }
-    for (e, col) in cfg.effects.iter().zip(&sens.effect_shift) {
-        columns.push(e.clone());
+    for (e, col) in cfg.candidate_effects()?.0.iter().zip(&sens.effect_shift) {
+        columns.push(e.name.to_string());
         shifts.push(over(col, 1.0));
     }
     Ok(Identifiability {
@@ -454,60 +473,27 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     let norm = |col: &[f64]| -> Vec<f64> { usable.iter().map(|&i| col[i] / sigma[i]).collect() };
     let base_cols: Vec<Vec<f64>> = sens.jacobian.iter().map(|c| norm(c)).collect();
     let m0 = &cfg.lab.model;
+    let (library, warnings) = cfg.candidate_effects()?;
+    let none = for_model("none", m0)?;
     let mut candidates = vec![];
     let mut fits = vec![];
-    for (k, name) in std::iter::once("none".to_string())
-        .chain(cfg.effects.iter().cloned())
-        .enumerate()
-    {
-        let spec = effect(&name)?;
-        let mut columns = base_cols.clone();
-        let mut prior: Vec<f64> = cfg.parameters.iter().map(|p| p.prior_sd).collect();
-        let mut bounds: Vec<(f64, f64)> = cfg
-            .parameters
-            .iter()
-            .map(|p| {
-                let v = base_get(m0, &p.name).unwrap();
-                (p.range.0 - v, p.range.1 - v)
-            })
-            .collect();
-        let mut zk = z.clone();
-        let p0 = effects::base_value(&name, m0)?;
-        if k > 0 {
-            let shift = norm(&sens.effect_shift[k - 1]);
-            if spec.switch {
-                zk.iter_mut().zip(&shift).for_each(|(a, s)| *a -= s);
-            } else {
-                // amplitude a: parameter p0 + a (reference - p0), within [0, top of range]
-                columns.push(shift);
-                prior.push(f64::INFINITY);
-                bounds.push((0.0, (spec.range.1 - p0) / (spec.reference - p0)));
-            }
-        }
-        let problem = Problem {
-            z: zk,
-            columns,
-            prior,
-            bounds,
-            group: group.clone(),
-        };
-        let s = problem.solve();
-        let kpar = cfg.parameters.len() + usize::from(k > 0);
+    for (k, spec) in std::iter::once(&none).chain(&library).enumerate() {
+        let shift = (k > 0).then(|| norm(&sens.effect_shift[k - 1]));
+        let problem = effect_problem(cfg, spec, &z, &base_cols, shift, &group)?;
+        let s = problem.solve()?;
+        let kpar = problem.columns.len() + usize::from(k > 0 && spec.switch);
         let mut base_parameters = BTreeMap::new();
         for (j, p) in cfg.parameters.iter().enumerate() {
             base_parameters.insert(p.name.clone(), base_get(m0, &p.name)? + s.beta[j]);
         }
         let mut effect_parameters = BTreeMap::new();
         if k > 0 {
-            let v = match spec.switch {
-                true => spec.reference,
-                false => p0 + s.beta[cfg.parameters.len()] * (spec.reference - p0),
-            };
-            effect_parameters.insert(spec.parameter.to_string(), round_if(spec, v));
+            let a = s.beta.get(cfg.parameters.len()).copied().unwrap_or(1.0);
+            effect_parameters.insert(spec.parameter.to_string(), spec.value_at(a));
         }
         let b = bic(s.chi2, kpar, usable.len());
         candidates.push(Candidate {
-            effect: name.clone(),
+            effect: spec.name.to_string(),
             criterion: b,
             bic: b,
             aic: aic(s.chi2, kpar),
@@ -572,7 +558,50 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         residuals_before: res_before,
         residuals_after: res_after,
         failures: sim.failures.lock().unwrap().clone(),
+        warnings,
     })
+}
+
+/// The least-squares problem of one candidate: the base parameters (prior around the declared
+/// values, bounded to their ranges) and, for a magnitude effect, its amplitude (bounded from
+/// off to the top of its range for this model); a switch enters as a fixed offset `shift`.
+fn effect_problem(
+    cfg: &DiagnoseConfig,
+    spec: &ModelEffect,
+    z: &[f64],
+    base_cols: &[Vec<f64>],
+    shift: Option<Vec<f64>>,
+    group: &[usize],
+) -> Result<Problem> {
+    let m0 = &cfg.lab.model;
+    let mut problem = Problem {
+        z: z.to_vec(),
+        columns: base_cols.to_vec(),
+        prior: cfg.parameters.iter().map(|p| p.prior_sd).collect(),
+        bounds: cfg
+            .parameters
+            .iter()
+            .map(|p| {
+                Ok((
+                    p.range.0 - base_get(m0, &p.name)?,
+                    p.range.1 - base_get(m0, &p.name)?,
+                ))
+            })
+            .collect::<Result<_>>()?,
+        group: group.to_vec(),
+        names: cfg.parameters.iter().map(|p| p.name.clone()).collect(),
+    };
+    match (shift, spec.switch) {
+        (None, _) => {}
+        (Some(shift), true) => problem.z.iter_mut().zip(&shift).for_each(|(a, s)| *a -= s),
+        (Some(shift), false) => {
+            problem.columns.push(shift);
+            problem.prior.push(f64::INFINITY);
+            problem.bounds.push(spec.amplitude_bounds());
+            problem.names.push(format!("{} amplitude", spec.name));
+        }
+    }
+    Ok(problem)
 }
 
 /// Fail unless `n` observations can fit `parameters` base parameters and one effect with a
@@ -602,15 +631,6 @@ pub fn choose(c: &[Candidate], margin: f64) -> usize {
     }
 }
 
-/// Whole numbers for integer parameters.
-fn round_if(spec: &EffectSpec, v: f64) -> f64 {
-    if spec.integer {
-        v.round()
-    } else {
-        v
-    }
-}
-
 /// Normalised residuals (data - simulation)/sigma of `model` (NaN where not simulated).
 pub fn simulated_residuals(
     sim: &Simulator,
@@ -625,4 +645,46 @@ pub fn simulated_residuals(
         .zip(sigma)
         .map(|((r, p), s)| (r.value - p) / s)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::lab::SeedShape;
+
+    /// An 11-sphere chain with seed-steel restitution 0.9.
+    fn user_config() -> DiagnoseConfig {
+        let mut cfg = DiagnoseConfig::default();
+        cfg.lab.model.seed = SeedShape::Chain { spheres: 11 };
+        cfg.lab.model.seed_steel.restitution = 0.9;
+        cfg
+    }
+
+    #[test]
+    fn library_effects_that_do_not_apply_are_left_out_with_a_warning() {
+        let (kept, warnings) = user_config().candidate_effects().unwrap();
+        let names: Vec<&str> = kept.iter().map(|e| e.name).collect();
+        assert!(!names.contains(&"restitution") && names.contains(&"sphere_count"));
+        assert_eq!(names.len(), EFFECTS.len() - 2);
+        assert!(warnings.len() == 1 && warnings[0].contains("`restitution`"));
+    }
+
+    #[test]
+    fn a_named_effect_that_does_not_apply_is_an_error_before_any_simulation() {
+        let cfg = DiagnoseConfig {
+            effects: vec!["restitution".into()],
+            ..user_config()
+        };
+        let sim = Simulator::new(cfg.lab.clone());
+        let data = MeasuredData {
+            condition_names: vec![],
+            rows: vec![],
+        };
+        let e = diagnose(&cfg, &sim, &data).unwrap_err().to_string();
+        assert!(
+            e.contains("`restitution`") && e.contains("amplitude bounds"),
+            "{e}"
+        );
+        assert_eq!(sim.simulations.load(std::sync::atomic::Ordering::SeqCst), 0);
+    }
 }

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::data::{MeasuredData, Observation, RunKey};
-use super::effects::{apply, effect, EFFECTS};
+use super::effects::{apply, effect, for_model, EFFECTS};
 use super::{base_get, base_set, Simulator};
 use crate::error::Result;
 use crate::experiments::lab::{observable, Conditions, LabModel};
@@ -127,7 +127,7 @@ pub fn draw_truth(cfg: &SynthConfig, effect_name: &str, seed: u64) -> Result<(Tr
         "random" => EFFECTS[rng.gen_range(0..EFFECTS.len())].name,
         n => effect(n)?.name,
     };
-    let spec = effect(name)?;
+    let spec = for_model(name, &cfg.model)?;
     let mut m = cfg.model.clone();
     let mut base = BTreeMap::new();
     for (p, d) in &cfg.offsets {
