@@ -16,7 +16,8 @@ pub struct Args {
     /// Diagnose config (TOML: lab, parameters, effects, bic_margin, verify).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Report directory (report.md, residuals.svg, diagnosis.json).
+    /// Report directory (report.md, residuals.svg, diagnosis.json; every finished simulation
+    /// in `simulations/`, read back by a re-run).
     #[arg(long)]
     out: PathBuf,
     /// Print one JSON object.
@@ -45,8 +46,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         cfg.verify = false;
     }
     let data = MeasuredData::read(&a.measured)?;
-    let sim = Simulator::new(cfg.lab.clone());
+    let sim = Simulator::new(cfg.lab.clone()).with_disk_cache(&a.out.join("simulations"))?;
     let d = diagnose(&cfg, &sim, &data)?;
+    for w in &d.warnings {
+        eprintln!("warning: {w}");
+    }
     write_report(&a.out, &d, &data)?;
     if a.json {
         let mut v = serde_json::to_value(&d)?;

@@ -11,6 +11,7 @@
 //! and leave-one-condition-out error. The winner must beat `none` by `bic_margin`. With `verify`, the calibrated models before and after are simulated again
 //! and the errors reported are those of the simulations.
 
+pub mod cache;
 pub mod data;
 pub mod effects;
 pub mod fit;
@@ -25,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::experiments::lab::{observable, LabConfig, LabModel};
+pub use cache::DiskCache;
 pub use data::{MeasuredData, Observation, RunKey};
 pub use effects::{apply, effect, for_model, EffectSpec, EffectValue, ModelEffect, EFFECTS};
 use fit::{aic, bic, rms, Problem};
@@ -151,13 +153,18 @@ impl DiagnoseConfig {
     }
 }
 
-/// Runs the lab with a cache: one simulation per (model, run), reused within a process.
+/// Runs the lab with a cache: one simulation per (model, run), reused within a process and,
+/// with a [`DiskCache`], across processes.
 pub struct Simulator {
     /// The lab.
     pub lab: LabConfig,
+    lab_key: String,
     cache: Mutex<HashMap<String, BTreeMap<String, f64>>>,
-    /// Simulations run (cache misses).
+    disk: Option<DiskCache>,
+    /// Simulations run (misses of both caches).
     pub simulations: std::sync::atomic::AtomicUsize,
+    /// Runs read back from the disk cache.
+    pub disk_hits: std::sync::atomic::AtomicUsize,
     /// Runs that failed (label and error), reported as missing observables.
     pub failures: Mutex<Vec<String>>,
 }
@@ -166,37 +173,62 @@ impl Simulator {
     /// A simulator of `lab` with an empty cache.
     pub fn new(lab: LabConfig) -> Self {
         Simulator {
+            lab_key: serde_json::to_string(&lab).expect("lab serialises"),
             lab,
             cache: Mutex::new(HashMap::new()),
+            disk: None,
             simulations: Default::default(),
+            disk_hits: Default::default(),
             failures: Mutex::new(vec![]),
         }
+    }
+
+    /// The same simulator keeping every finished run in `dir` (one JSON file per run).
+    pub fn with_disk_cache(self, dir: &std::path::Path) -> Result<Self> {
+        Ok(Simulator {
+            disk: Some(DiskCache::open(dir)?),
+            ..self
+        })
+    }
+
+    /// Observables of one run: from memory, from disk, or simulated (and stored in both).
+    fn run_cached(&self, mkey: &str, model: &LabModel, run: &RunKey) -> BTreeMap<String, f64> {
+        use std::sync::atomic::Ordering::SeqCst;
+        let key = format!("{}|{mkey}|{}", self.lab_key, run.label());
+        if let Some(v) = self.cache.lock().unwrap().get(&key) {
+            return v.clone();
+        }
+        if let Some(v) = self.disk.as_ref().and_then(|d| d.get(&key)) {
+            self.disk_hits.fetch_add(1, SeqCst);
+            self.cache.lock().unwrap().insert(key, v.clone());
+            return v;
+        }
+        self.simulations.fetch_add(1, SeqCst);
+        let v = match self.lab.run(&run.experiment, &run.conditions, model) {
+            Ok(v) => v,
+            Err(e) => {
+                self.failures
+                    .lock()
+                    .unwrap()
+                    .push(format!("{}: {e}", run.label()));
+                return BTreeMap::new();
+            }
+        };
+        if let Some(Err(e)) = self.disk.as_ref().map(|d| d.put(&key, &v)) {
+            self.failures
+                .lock()
+                .unwrap()
+                .push(format!("{}: not cached on disk: {e}", run.label()));
+        }
+        self.cache.lock().unwrap().insert(key, v.clone());
+        v
     }
 
     /// Observables of every run under `model` (runs in parallel; a failed run gives none).
     pub fn predict(&self, model: &LabModel, runs: &[RunKey]) -> Vec<BTreeMap<String, f64>> {
         let mkey = serde_json::to_string(model).expect("model serialises");
         runs.par_iter()
-            .map(|run| {
-                let key = format!("{mkey}|{}", run.label());
-                if let Some(v) = self.cache.lock().unwrap().get(&key) {
-                    return v.clone();
-                }
-                self.simulations
-                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                let v = match self.lab.run(&run.experiment, &run.conditions, model) {
-                    Ok(v) => v,
-                    Err(e) => {
-                        self.failures
-                            .lock()
-                            .unwrap()
-                            .push(format!("{}: {e}", run.label()));
-                        BTreeMap::new()
-                    }
-                };
-                self.cache.lock().unwrap().insert(key, v.clone());
-                v
-            })
+            .map(|run| self.run_cached(&mkey, model, run))
             .collect()
     }
 
@@ -266,8 +298,10 @@ pub struct Diagnosis {
     pub verified: bool,
     /// Observations used.
     pub observations: usize,
-    /// Simulations run.
+    /// Simulations run by this process (runs found in the disk cache are not simulated).
     pub simulations: usize,
+    /// Runs read back from the disk cache.
+    pub cache_hits: usize,
     /// Normalised residuals per observation, before.
     pub residuals_before: Vec<f64>,
     /// Normalised residuals per observation, after.
@@ -555,6 +589,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         verified,
         observations: usable.len(),
         simulations: sim.simulations.load(std::sync::atomic::Ordering::SeqCst),
+        cache_hits: sim.disk_hits.load(std::sync::atomic::Ordering::SeqCst),
         residuals_before: res_before,
         residuals_after: res_after,
         failures: sim.failures.lock().unwrap().clone(),

@@ -46,7 +46,8 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
     let _ = writeln!(
         s,
         "Effect chosen: **{}** {:?}. RMS of normalised residuals: fitted {:.3} -> {:.3}, held out \
-         (leave one condition out) {:.3} -> {:.3}. {} observations, {} simulations; errors {}.\n",
+         (leave one condition out) {:.3} -> {:.3}. {} observations, {} simulations, {} runs read \
+         from the cache; errors {}.\n",
         d.effect,
         d.effect_parameters,
         d.error_before,
@@ -55,6 +56,7 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
         d.held_out_error_after,
         d.observations,
         d.simulations,
+        d.cache_hits,
         if d.verified {
             "from re-simulated calibrated models"
         } else {
