@@ -62,9 +62,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&v)?);
     } else {
         println!(
-            "effect {} {:?}: error {:.3} -> {:.3}, held out {:.3} -> {:.3}; report in {}",
+            "effect {} {:?} ({}): error {:.3} -> {:.3}, held out {:.3} -> {:.3}; report in {}",
             d.effect,
             d.effect_parameters,
+            d.reason,
             d.error_before,
             d.error_after,
             d.held_out_error_before,

@@ -87,6 +87,9 @@ pub struct DiagnoseConfig {
     pub bic_margin: f64,
     /// Simulate the calibrated models before and after (else first-order predictions).
     pub verify: bool,
+    /// RMS of normalised residuals above which the residual after the chosen candidate is
+    /// reported as not explained by any candidate.
+    pub unexplained_error: f64,
 }
 
 impl Default for DiagnoseConfig {
@@ -106,6 +109,7 @@ impl Default for DiagnoseConfig {
             effects: vec![],
             bic_margin: 2.0,
             verify: true,
+            unexplained_error: 2.0,
         }
     }
 }
@@ -273,6 +277,17 @@ pub struct Candidate {
     pub base_parameters: BTreeMap<String, f64>,
 }
 
+/// A candidate that the data cannot tell from the chosen one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Alternative {
+    /// Effect name.
+    pub effect: String,
+    /// Its BIC.
+    pub bic: f64,
+    /// Share of the base model's chi^2 it explains.
+    pub explained: f64,
+}
+
 /// The outcome of a diagnosis: what `diagnose --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Diagnosis {
@@ -280,6 +295,14 @@ pub struct Diagnosis {
     pub effect: String,
     /// Its parameters.
     pub effect_parameters: BTreeMap<String, f64>,
+    /// Why: the BIC gain against `none`, a rejection, an unexplained residual.
+    pub reason: String,
+    /// The best candidate by BIC when its error did not fall (so not reported).
+    pub rejected: Option<String>,
+    /// The error after stays above `unexplained_error`: not explained by any candidate.
+    pub unexplained: bool,
+    /// Candidates within the BIC margin of the chosen one: the data cannot tell them apart.
+    pub indistinguishable: Vec<Alternative>,
     /// RMS of normalised residuals of the calibrated base model.
     pub error_before: f64,
     /// RMS of normalised residuals of the re-calibrated model with the effect.
@@ -549,15 +572,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
             0.0
         };
     }
-    let best = choose(&candidates, cfg.bic_margin);
-    let model_of = |c: &Candidate| -> Result<LabModel> {
-        let mut m = m0.clone();
-        for (name, v) in &c.base_parameters {
-            m = base_set(&m, name, *v)?;
-        }
-        let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
-        apply(&m, &c.effect, v)
-    };
+    let chosen = choose(&candidates, cfg.bic_margin);
     let linear = |s: &fit::Solution| -> Vec<f64> {
         let mut r = vec![f64::NAN; n_all];
         for (j, &i) in usable.iter().enumerate() {
@@ -565,28 +580,45 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         }
         r
     };
-    let (res_before, res_after, verified) = if cfg.verify {
-        let rb = simulated_residuals(sim, &model_of(&candidates[0])?, data, &sigma);
-        let ra = match best {
-            0 => rb.clone(),
-            _ => simulated_residuals(sim, &model_of(&candidates[best])?, data, &sigma),
-        };
-        (rb, ra, true)
-    } else {
-        (linear(&fits[0]), linear(&fits[best]), false)
+    let residuals_of = |k: usize| -> Result<Vec<f64>> {
+        match cfg.verify {
+            true => Ok(simulated_residuals(
+                sim,
+                &model_of(m0, &candidates[k])?,
+                data,
+                &sigma,
+            )),
+            false => Ok(linear(&fits[k])),
+        }
     };
-    let finite = |v: &[f64]| -> Vec<f64> { v.iter().copied().filter(|x| x.is_finite()).collect() };
+    let res_before = residuals_of(0)?;
+    let res_chosen = match chosen {
+        0 => res_before.clone(),
+        k => residuals_of(k)?,
+    };
+    let (error_before, error_chosen) = (finite_rms(&res_before), finite_rms(&res_chosen));
+    let v = verdict(&candidates, chosen, error_before, error_chosen, cfg);
+    let best = v.best;
+    let res_after = match best == chosen {
+        true => res_chosen,
+        false => res_before.clone(),
+    };
+    let error_after = finite_rms(&res_after);
     Ok(Diagnosis {
         effect: candidates[best].effect.clone(),
         effect_parameters: candidates[best].effect_parameters.clone(),
-        error_before: rms(&finite(&res_before)),
-        error_after: rms(&finite(&res_after)),
+        reason: v.reason,
+        rejected: v.rejected,
+        unexplained: v.unexplained,
+        indistinguishable: indistinguishable(&candidates, best, cfg.bic_margin),
+        error_before,
+        error_after,
         held_out_error_before: candidates[0].held_out_error,
         held_out_error_after: candidates[best].held_out_error,
         base_parameters_before: candidates[0].base_parameters.clone(),
         base_parameters_after: candidates[best].base_parameters.clone(),
         candidates,
-        verified,
+        verified: cfg.verify,
         observations: usable.len(),
         simulations: sim.simulations.load(std::sync::atomic::Ordering::SeqCst),
         cache_hits: sim.disk_hits.load(std::sync::atomic::Ordering::SeqCst),
@@ -637,6 +669,110 @@ fn effect_problem(
         }
     }
     Ok(problem)
+}
+
+/// RMS of the finite entries.
+fn finite_rms(v: &[f64]) -> f64 {
+    rms(&v
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect::<Vec<_>>())
+}
+
+/// The declared model with a candidate's base parameters and effect.
+fn model_of(m0: &LabModel, c: &Candidate) -> Result<LabModel> {
+    let mut m = m0.clone();
+    for (name, v) in &c.base_parameters {
+        m = base_set(&m, name, *v)?;
+    }
+    let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
+    apply(&m, &c.effect, v)
+}
+
+/// What a diagnosis reports about the candidate chosen by BIC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    /// The candidate reported (`none`, index 0, when the chosen one's error does not fall).
+    pub best: usize,
+    /// Why.
+    pub reason: String,
+    /// The chosen candidate when it is not reported.
+    pub rejected: Option<String>,
+    /// The error after stays above `cfg.unexplained_error`.
+    pub unexplained: bool,
+}
+
+/// The verdict on candidate `chosen` whose error goes from `before` to `after` (re-simulated
+/// with `cfg.verify`): reported only if the error falls; the residual left is unexplained
+/// when the reported error stays above `cfg.unexplained_error`.
+pub fn verdict(
+    c: &[Candidate],
+    chosen: usize,
+    before: f64,
+    after: f64,
+    cfg: &DiagnoseConfig,
+) -> Verdict {
+    let mut reason = choice_reason(c, chosen, cfg.bic_margin);
+    let falls = chosen == 0 || after < before;
+    if !falls {
+        let how = if cfg.verify {
+            "re-simulated"
+        } else {
+            "first-order"
+        };
+        reason += &format!(
+            "; but its {how} error does not fall ({before:.3} -> {after:.3}): not reported"
+        );
+    }
+    let reported = if falls { after } else { before };
+    let unexplained = reported > cfg.unexplained_error;
+    if unexplained {
+        reason += &format!(
+            "; the error stays at {reported:.2} (> {}): not explained by any candidate",
+            cfg.unexplained_error
+        );
+    }
+    Verdict {
+        best: if falls { chosen } else { 0 },
+        reason,
+        rejected: (!falls).then(|| c[chosen].effect.clone()),
+        unexplained,
+    }
+}
+
+/// Why candidate `chosen` was chosen (by BIC against `none`).
+fn choice_reason(c: &[Candidate], chosen: usize, margin: f64) -> String {
+    let best = (0..c.len())
+        .min_by(|&a, &b| c[a].bic.total_cmp(&c[b].bic))
+        .unwrap_or(0);
+    let gain = c[0].bic - c[best].bic;
+    match chosen {
+        0 if best == 0 => "no candidate lowers the BIC of `none`".into(),
+        0 => format!(
+            "the best candidate `{}` lowers the BIC by {gain:.2}, within the margin {margin}",
+            c[best].effect
+        ),
+        _ => format!(
+            "`{}` lowers the BIC of `none` by {gain:.2} (margin {margin})",
+            c[chosen].effect
+        ),
+    }
+}
+
+/// The candidates within `margin` BIC units of candidate `best` (which the data cannot tell
+/// from it), lowest BIC first.
+pub fn indistinguishable(c: &[Candidate], best: usize, margin: f64) -> Vec<Alternative> {
+    let mut out: Vec<Alternative> = (0..c.len())
+        .filter(|&k| k != best && c[k].bic <= c[best].bic + margin)
+        .map(|k| Alternative {
+            effect: c[k].effect.clone(),
+            bic: c[k].bic,
+            explained: c[k].explained,
+        })
+        .collect();
+    out.sort_by(|a, b| a.bic.total_cmp(&b.bic));
+    out
 }
 
 /// Fail unless `n` observations can fit `parameters` base parameters and one effect with a
@@ -693,6 +829,66 @@ mod tests {
         cfg.lab.model.seed = SeedShape::Chain { spheres: 11 };
         cfg.lab.model.seed_steel.restitution = 0.9;
         cfg
+    }
+
+    fn candidate(effect: &str, bic: f64, explained: f64) -> Candidate {
+        Candidate {
+            effect: effect.into(),
+            criterion: bic,
+            bic,
+            aic: bic,
+            chi2: bic,
+            parameters_fitted: 1,
+            explained,
+            error: 0.0,
+            held_out_error: 0.0,
+            effect_parameters: BTreeMap::new(),
+            base_parameters: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn an_effect_whose_error_rises_is_not_reported_and_a_large_residual_is_unexplained() {
+        let c = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 20.0, 0.4),
+        ];
+        let cfg = DiagnoseConfig::default();
+        assert_eq!(choose(&c, cfg.bic_margin), 1);
+        let rose = verdict(&c, 1, 0.96, 1.25, &cfg);
+        assert_eq!((rose.best, rose.rejected.as_deref()), (0, Some("cohesion")));
+        assert!(rose.reason.contains("does not fall (0.960 -> 1.250)") && !rose.unexplained);
+        let fell = verdict(&c, 1, 3.4, 1.1, &cfg);
+        assert_eq!(
+            (fell.best, fell.rejected, fell.unexplained),
+            (1, None, false)
+        );
+        let stays = verdict(&c, 1, 3.6, 3.4, &cfg);
+        assert!(stays.unexplained && stays.reason.contains("not explained by any candidate"));
+        assert_eq!(stays.best, 1);
+    }
+
+    #[test]
+    fn candidates_within_the_margin_are_indistinguishable() {
+        let c = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 20.0, 0.4),
+            candidate("restitution", 21.5, 0.35),
+            candidate("wall_friction", 25.0, 0.2),
+        ];
+        let alt = indistinguishable(&c, choose(&c, 2.0), 2.0);
+        assert_eq!(alt.len(), 1);
+        assert_eq!(
+            (alt[0].effect.as_str(), alt[0].explained),
+            ("restitution", 0.35)
+        );
+        // nothing beats none by the margin: the ones within it of none are listed
+        let weak = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 29.0, 0.1),
+        ];
+        assert_eq!(choose(&weak, 2.0), 0);
+        assert_eq!(indistinguishable(&weak, 0, 2.0)[0].effect, "cohesion");
     }
 
     #[test]

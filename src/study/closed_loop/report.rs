@@ -63,6 +63,7 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
             "first-order predictions"
         }
     );
+    s += &verdict_lines(d);
     s += "## Candidates\n\n| effect | BIC | AIC | chi2 | k | explained | fitted RMS | held-out RMS | effect parameter |\n|---|---|---|---|---|---|---|---|---|\n";
     for c in &d.candidates {
         let _ = writeln!(
@@ -103,6 +104,32 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
         for f in &d.failures {
             let _ = writeln!(s, "- {f}");
         }
+    }
+    s
+}
+
+/// The verdict in words: why, whether the residual is explained, which candidates the data
+/// cannot tell apart, which library effects were left out.
+fn verdict_lines(d: &Diagnosis) -> String {
+    let mut s = format!("Why: {}.\n\n", d.reason);
+    if d.unexplained {
+        s += "**The residual is not explained by any candidate.**\n\n";
+    }
+    if !d.indistinguishable.is_empty() {
+        let others: Vec<String> = d
+            .indistinguishable
+            .iter()
+            .map(|a| format!("`{}` (explains {:.0} %)", a.effect, 100.0 * a.explained))
+            .collect();
+        let _ = writeln!(
+            s,
+            "The data cannot tell `{}` from {} (within the BIC margin).\n",
+            d.effect,
+            others.join(", ")
+        );
+    }
+    for w in &d.warnings {
+        let _ = writeln!(s, "Warning: {w}.\n");
     }
     s
 }
