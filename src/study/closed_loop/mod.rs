@@ -275,6 +275,123 @@ pub struct Candidate {
     pub effect_parameters: BTreeMap<String, f64>,
     /// Base parameters fitted.
     pub base_parameters: BTreeMap<String, f64>,
+    /// What it stands for.
+    pub description: String,
+    /// For a set-up/measurement discrepancy: the observable, the kind and the fitted value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discrepancy: Option<Discrepancy>,
+}
+
+/// How a set-up or measurement discrepancy changes one observable: data = model + offset, or
+/// data = model (1 + scale).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscrepancyKind {
+    /// A plain offset in the observable's unit.
+    Offset,
+    /// A relative scale.
+    Scale,
+}
+
+/// A set-up or measurement discrepancy between model and data in one observable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Discrepancy {
+    /// The observable.
+    pub observable: String,
+    /// Offset or scale.
+    pub kind: DiscrepancyKind,
+    /// The offset (in the observable's unit) or the relative scale.
+    pub value: f64,
+}
+
+impl Discrepancy {
+    /// `offset` or `scale`.
+    fn kind_name(&self) -> &'static str {
+        match self.kind {
+            DiscrepancyKind::Offset => "offset",
+            DiscrepancyKind::Scale => "scale",
+        }
+    }
+
+    /// Candidate name, e.g. `offset:angle_of_repose`.
+    pub fn name(&self) -> String {
+        format!("{}:{}", self.kind_name(), self.observable)
+    }
+
+    /// Parameter name with its unit, e.g. `offset_deg`, `scale`.
+    pub fn parameter(&self) -> Result<String> {
+        let unit = observable(&self.observable)?.unit;
+        Ok(match (self.kind, unit) {
+            (DiscrepancyKind::Offset, u) if u != "1" => format!("offset_{u}"),
+            _ => self.kind_name().to_string(),
+        })
+    }
+
+    /// The prediction `p` of `obs` with the discrepancy.
+    pub fn apply(&self, obs: &str, p: f64) -> f64 {
+        match (obs == self.observable, self.kind) {
+            (false, _) => p,
+            (true, DiscrepancyKind::Offset) => p + self.value,
+            (true, DiscrepancyKind::Scale) => p * (1.0 + self.value),
+        }
+    }
+
+    /// In words: `set-up/measurement discrepancy in angle_of_repose: +3.2 deg`.
+    pub fn describe(&self) -> Result<String> {
+        let unit = observable(&self.observable)?.unit;
+        let what = match self.kind {
+            DiscrepancyKind::Offset => format!("{:+.4} {unit}", self.value),
+            DiscrepancyKind::Scale => format!("x {:.4}", 1.0 + self.value),
+        };
+        Ok(format!(
+            "set-up/measurement discrepancy in {}: {what}",
+            self.observable
+        ))
+    }
+}
+
+/// The discrepancy candidates of the usable rows (with the declared model's predictions `f0`
+/// and normalising SDs `sigma`) and each one's normalised column: an offset for every
+/// observable seen at least twice (an offset fitted to one observation explains it by
+/// construction), and a scale where its predictions are positive and not all equal.
+pub fn discrepancies(
+    rows: &[&Observation],
+    f0: &[f64],
+    sigma: &[f64],
+) -> Vec<(Discrepancy, Vec<f64>)> {
+    let mut names: Vec<&str> = rows.iter().map(|r| r.observable.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    let mut out = vec![];
+    for name in names {
+        let of: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].observable == name)
+            .collect();
+        if of.len() < 2 {
+            continue;
+        }
+        let column = |value: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            (0..rows.len())
+                .map(|i| match rows[i].observable == name {
+                    true => value(i) / sigma[i],
+                    false => 0.0,
+                })
+                .collect()
+        };
+        let d = |kind| Discrepancy {
+            observable: name.to_string(),
+            kind,
+            value: 0.0,
+        };
+        out.push((d(DiscrepancyKind::Offset), column(&|_| 1.0)));
+        let (lo, hi) = of.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &i| {
+            (lo.min(f0[i]), hi.max(f0[i]))
+        });
+        if lo > 0.0 && hi > lo * 1.01 {
+            out.push((d(DiscrepancyKind::Scale), column(&|i| f0[i])));
+        }
+    }
+    out
 }
 
 /// A candidate that the data cannot tell from the chosen one.
@@ -295,6 +412,8 @@ pub struct Diagnosis {
     pub effect: String,
     /// Its parameters.
     pub effect_parameters: BTreeMap<String, f64>,
+    /// What it stands for (a physical effect, or a set-up/measurement discrepancy).
+    pub description: String,
     /// Why: the BIC gain against `none`, a rejection, an unexplained residual.
     pub reason: String,
     /// The best candidate by BIC when its error did not fall (so not reported).
@@ -534,34 +653,33 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     let none = for_model("none", m0)?;
     let mut candidates = vec![];
     let mut fits = vec![];
+    let n = usable.len();
     for (k, spec) in std::iter::once(&none).chain(&library).enumerate() {
         let shift = (k > 0).then(|| norm(&sens.effect_shift[k - 1]));
         let problem = effect_problem(cfg, spec, &z, &base_cols, shift, &group)?;
-        let s = problem.solve()?;
-        let kpar = problem.columns.len() + usize::from(k > 0 && spec.switch);
-        let mut base_parameters = BTreeMap::new();
-        for (j, p) in cfg.parameters.iter().enumerate() {
-            base_parameters.insert(p.name.clone(), base_get(m0, &p.name)? + s.beta[j]);
-        }
-        let mut effect_parameters = BTreeMap::new();
+        let (mut c, s) = score(
+            cfg,
+            spec.name,
+            &problem,
+            usize::from(k > 0 && spec.switch),
+            n,
+        )?;
         if k > 0 {
             let a = s.beta.get(cfg.parameters.len()).copied().unwrap_or(1.0);
-            effect_parameters.insert(spec.parameter.to_string(), spec.value_at(a));
+            c.effect_parameters
+                .insert(spec.parameter.to_string(), spec.value_at(a));
         }
-        let b = bic(s.chi2, kpar, usable.len());
-        candidates.push(Candidate {
-            effect: spec.name.to_string(),
-            criterion: b,
-            bic: b,
-            aic: aic(s.chi2, kpar),
-            chi2: s.chi2,
-            parameters_fitted: kpar,
-            explained: 0.0,
-            error: rms(&s.residuals),
-            held_out_error: rms(&s.held_out),
-            effect_parameters,
-            base_parameters,
-        });
+        c.description = spec.doc.clone();
+        candidates.push(c);
+        fits.push(s);
+    }
+    let rows: Vec<&Observation> = usable.iter().map(|&i| &data.rows[i]).collect();
+    let f0: Vec<f64> = usable.iter().map(|&i| sens.f0[i]).collect();
+    let sig: Vec<f64> = usable.iter().map(|&i| sigma[i]).collect();
+    let base = effect_problem(cfg, &none, &z, &base_cols, None, &group)?;
+    for (d, column) in discrepancies(&rows, &f0, &sig) {
+        let (c, s) = score_discrepancy(cfg, &base, d, column)?;
+        candidates.push(c);
         fits.push(s);
     }
     let chi2_none = candidates[0].chi2;
@@ -582,12 +700,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     };
     let residuals_of = |k: usize| -> Result<Vec<f64>> {
         match cfg.verify {
-            true => Ok(simulated_residuals(
-                sim,
-                &model_of(m0, &candidates[k])?,
-                data,
-                &sigma,
-            )),
+            true => candidate_residuals(sim, m0, &candidates[k], data, &sigma),
             false => Ok(linear(&fits[k])),
         }
     };
@@ -607,6 +720,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     Ok(Diagnosis {
         effect: candidates[best].effect.clone(),
         effect_parameters: candidates[best].effect_parameters.clone(),
+        description: candidates[best].description.clone(),
         reason: v.reason,
         rejected: v.rejected,
         unexplained: v.unexplained,
@@ -629,6 +743,66 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     })
 }
 
+/// Solve a candidate's problem and score it (BIC, AIC, errors, base parameters); `extra`
+/// counts parameters not in the problem's columns (a switch).
+fn score(
+    cfg: &DiagnoseConfig,
+    name: &str,
+    problem: &Problem,
+    extra: usize,
+    n: usize,
+) -> Result<(Candidate, fit::Solution)> {
+    let s = problem.solve()?;
+    let k = problem.columns.len() + extra;
+    let mut base_parameters = BTreeMap::new();
+    for (j, p) in cfg.parameters.iter().enumerate() {
+        base_parameters.insert(
+            p.name.clone(),
+            base_get(&cfg.lab.model, &p.name)? + s.beta[j],
+        );
+    }
+    let b = bic(s.chi2, k, n);
+    let c = Candidate {
+        effect: name.to_string(),
+        criterion: b,
+        bic: b,
+        aic: aic(s.chi2, k),
+        chi2: s.chi2,
+        parameters_fitted: k,
+        explained: 0.0,
+        error: rms(&s.residuals),
+        held_out_error: rms(&s.held_out),
+        effect_parameters: BTreeMap::new(),
+        base_parameters,
+        description: String::new(),
+        discrepancy: None,
+    };
+    Ok((c, s))
+}
+
+/// Score discrepancy `d` with its normalised `column` added to the base model's problem.
+fn score_discrepancy(
+    cfg: &DiagnoseConfig,
+    base: &Problem,
+    d: Discrepancy,
+    column: Vec<f64>,
+) -> Result<(Candidate, fit::Solution)> {
+    let mut problem = base.clone();
+    problem.columns.push(column);
+    problem.prior.push(f64::INFINITY);
+    problem.bounds.push((f64::NEG_INFINITY, f64::INFINITY));
+    problem.names.push(d.name());
+    let (mut c, s) = score(cfg, &d.name(), &problem, 0, base.z.len())?;
+    let d = Discrepancy {
+        value: s.beta[cfg.parameters.len()],
+        ..d
+    };
+    c.effect_parameters.insert(d.parameter()?, d.value);
+    c.description = d.describe()?;
+    c.discrepancy = Some(d);
+    Ok((c, s))
+}
+
 /// The least-squares problem of one candidate: the base parameters (prior around the declared
 /// values, bounded to their ranges) and, for a magnitude effect, its amplitude (bounded from
 /// off to the top of its range for this model); a switch enters as a fixed offset `shift`.
@@ -648,7 +822,7 @@ fn effect_problem(
         bounds: cfg
             .parameters
             .iter()
-            .map(|p| {
+            .map(|p| -> Result<(f64, f64)> {
                 Ok((
                     p.range.0 - base_get(m0, &p.name)?,
                     p.range.1 - base_get(m0, &p.name)?,
@@ -680,14 +854,43 @@ fn finite_rms(v: &[f64]) -> f64 {
         .collect::<Vec<_>>())
 }
 
-/// The declared model with a candidate's base parameters and effect.
+/// The declared model with a candidate's base parameters and physical effect.
 fn model_of(m0: &LabModel, c: &Candidate) -> Result<LabModel> {
     let mut m = m0.clone();
     for (name, v) in &c.base_parameters {
         m = base_set(&m, name, *v)?;
     }
-    let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
-    apply(&m, &c.effect, v)
+    match c.discrepancy {
+        Some(_) => Ok(m),
+        None => {
+            let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
+            apply(&m, &c.effect, v)
+        }
+    }
+}
+
+/// Simulated normalised residuals of a candidate: its model, then its discrepancy if any.
+fn candidate_residuals(
+    sim: &Simulator,
+    m0: &LabModel,
+    c: &Candidate,
+    data: &MeasuredData,
+    sigma: &[f64],
+) -> Result<Vec<f64>> {
+    let f = sim.predict_rows(&model_of(m0, c)?, data);
+    Ok(data
+        .rows
+        .iter()
+        .zip(&f)
+        .zip(sigma)
+        .map(|((r, p), s)| {
+            let p = c
+                .discrepancy
+                .as_ref()
+                .map_or(*p, |d| d.apply(&r.observable, *p));
+            (r.value - p) / s
+        })
+        .collect())
 }
 
 /// What a diagnosis reports about the candidate chosen by BIC.
@@ -844,6 +1047,8 @@ mod tests {
             held_out_error: 0.0,
             effect_parameters: BTreeMap::new(),
             base_parameters: BTreeMap::new(),
+            description: String::new(),
+            discrepancy: None,
         }
     }
 
@@ -889,6 +1094,36 @@ mod tests {
         ];
         assert_eq!(choose(&weak, 2.0), 0);
         assert_eq!(indistinguishable(&weak, 0, 2.0)[0].effect, "cohesion");
+    }
+
+    #[test]
+    fn discrepancies_offset_observables_seen_twice_and_scale_varying_ones() {
+        let row = |obs: &str| Observation {
+            experiment: "drop".into(),
+            conditions: Default::default(),
+            replicate: 1,
+            observable: obs.into(),
+            value: 0.0,
+            unit: "1".into(),
+            uncertainty: None,
+        };
+        let rows = [
+            row("rebound_height_ratio"),
+            row("rolling_angle"),
+            row("rebound_height_ratio"),
+        ];
+        let refs: Vec<&Observation> = rows.iter().collect();
+        let d = discrepancies(&refs, &[0.2, 9.0, 0.4], &[0.01, 0.3, 0.02]);
+        let names: Vec<String> = d.iter().map(|(d, _)| d.name()).collect();
+        assert_eq!(
+            names,
+            ["offset:rebound_height_ratio", "scale:rebound_height_ratio"]
+        );
+        let close = |a: &[f64], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+        assert!(close(&d[0].1, [100.0, 0.0, 50.0]), "{:?}", d[0].1);
+        assert!(close(&d[1].1, [20.0, 0.0, 20.0]), "{:?}", d[1].1);
+        let same = discrepancies(&refs, &[0.2, 9.0, 0.2], &[0.01, 0.3, 0.02]);
+        assert_eq!(same.len(), 1, "equal predictions: an offset only");
     }
 
     #[test]

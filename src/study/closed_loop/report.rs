@@ -111,7 +111,10 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
 /// The verdict in words: why, whether the residual is explained, which candidates the data
 /// cannot tell apart, which library effects were left out.
 fn verdict_lines(d: &Diagnosis) -> String {
-    let mut s = format!("Why: {}.\n\n", d.reason);
+    let mut s = format!(
+        "`{}`: {}.\n\nWhy: {}.\n\n",
+        d.effect, d.description, d.reason
+    );
     if d.unexplained {
         s += "**The residual is not explained by any candidate.**\n\n";
     }
