@@ -68,7 +68,7 @@ fn roller_sees_the_lever_arm() {
     let com = run(&lab, "inclined_rolling", &roller, |m| {
         m.contact.rolling.lever = LeverArm::CentreOfMass
     });
-    let seed = lab.model.seed.clump().unwrap();
+    let seed = lab.model.seed_clump().unwrap();
     let d = seed.half_extents()[0];
     let r = seed.spheres.iter().map(|s| s.radius).fold(0.0, f64::max);
     let ratio = (d * d + r * r).sqrt() / r;

@@ -40,6 +40,42 @@ pub enum ClumpSource {
     },
 }
 
+impl ClumpSource {
+    /// The same kind of clump with another sphere count (a clump file has a fixed one).
+    pub fn with_spheres(&self, spheres: usize) -> Result<ClumpSource> {
+        match self {
+            ClumpSource::Chain { .. } => Ok(ClumpSource::Chain { spheres }),
+            ClumpSource::Peanut { .. } => Ok(ClumpSource::Peanut { spheres }),
+            ClumpSource::File { path } => Err(Error::invalid(format!(
+                "the seed is the clump file {}: its sphere count ({spheres} asked) is fixed",
+                path.display()
+            ))),
+        }
+    }
+
+    /// Number of spheres, where the kind of clump can be built at any count (not a file).
+    pub fn spheres(&self) -> Option<usize> {
+        match self {
+            ClumpSource::Chain { spheres } | ClumpSource::Peanut { spheres } => Some(*spheres),
+            ClumpSource::File { .. } => None,
+        }
+    }
+
+    /// Build the clump (a plain x, y, z, r file gets `density`).
+    pub fn load(&self, density: f64) -> Result<ClumpModel> {
+        match self {
+            ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
+            ClumpSource::Chain { spheres } if *spheres >= 2 => {
+                Ok(ClumpModel::chain_peanut(*spheres))
+            }
+            ClumpSource::Chain { spheres } => Err(Error::invalid(format!(
+                "clump.spheres = {spheres}: a chain needs at least 2"
+            ))),
+            ClumpSource::File { path } => crate::clump::read_model(path, Some(density)),
+        }
+    }
+}
+
 /// The hollow cylinder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -552,13 +588,7 @@ pub fn run_repose_mixed(
 
 /// The seed model a config names (a plain x, y, z, r file gets the seed material's density).
 pub fn load_clump(cfg: &ReposeConfig) -> Result<ClumpModel> {
-    match &cfg.clump {
-        ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
-        ClumpSource::Chain { spheres } => Ok(ClumpModel::chain_peanut(*spheres)),
-        ClumpSource::File { path } => {
-            crate::clump::read_model(path, Some(cfg.seed_material.density))
-        }
-    }
+    cfg.clump.load(cfg.seed_material.density)
 }
 
 /// Replicates of one configuration (differing only by seed), summarised.

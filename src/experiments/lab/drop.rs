@@ -75,7 +75,7 @@ impl DropConfig {
         }
         cfg.validate()?;
         let model = model_with_spheres(model, c)?;
-        let seed = model.seed.clump()?;
+        let seed = model.seed_clump()?;
         let (plate, apparatus) = plane_surface(&cfg.surface, &model)?;
         let mut w = model.world(&seed, apparatus)?;
         w.add_wall(

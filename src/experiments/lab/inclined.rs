@@ -123,7 +123,7 @@ impl InclinedConfig {
     /// The sliding test: observable `sliding_angle` (deg).
     pub fn run_sliding(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
         let cfg = self.at("inclined_sliding", c)?;
-        let seed = model_with_spheres(model, c)?.seed.clump()?;
+        let seed = model_with_spheres(model, c)?.seed_clump()?;
         let plate = bonded_row(&seed, cfg.bonded_seeds, 2.0 * seed.half_extents()[1], 1);
         let a = cfg.tilt_angle(model, &plate, UnitQuaternion::identity())?;
         Ok(BTreeMap::from([("sliding_angle".to_string(), a)]))
@@ -133,7 +133,7 @@ impl InclinedConfig {
     /// are glued end to end into a roller, whose contacts lie far from its centre of mass.
     pub fn run_rolling(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
         let cfg = self.at("inclined_rolling", c)?;
-        let seed = model_with_spheres(model, c)?.seed.clump()?;
+        let seed = model_with_spheres(model, c)?.seed_clump()?;
         let roller = bonded_row(&seed, cfg.bonded_seeds, 2.0 * seed.half_extents()[0], 0);
         let across = UnitQuaternion::from_axis_angle(&Vec3::z_axis(), std::f64::consts::FRAC_PI_2);
         let a = cfg.tilt_angle(model, &roller, across)?;
@@ -198,7 +198,7 @@ impl InclinedConfig {
 pub fn model_with_spheres(model: &LabModel, c: &Conditions) -> Result<LabModel> {
     let mut m = model.clone();
     if let Some(n) = condition_f64(c, "spheres")? {
-        m.seed = m.seed.with_spheres(n.round() as usize);
+        m.seed = m.seed.with_spheres(n.round() as usize)?;
     }
     Ok(m)
 }

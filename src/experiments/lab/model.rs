@@ -9,49 +9,9 @@ use crate::experiments::repose::ReposeConfig;
 use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
 use crate::world::{ContactOptions, World};
 
-/// Which clump stands for a seed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum SeedShape {
-    /// `ClumpModel::chain_peanut(spheres)`: spheres on the kernel's long axis (cheap).
-    Chain {
-        /// Number of spheres (>= 2).
-        spheres: usize,
-    },
-    /// `clump::peanut_model(spheres)`: the filled peanut (368, 607, 1176, 2823, 9772 shipped).
-    Peanut {
-        /// Number of spheres.
-        spheres: usize,
-    },
-}
-
-impl SeedShape {
-    /// The same kind of clump with another sphere count.
-    pub fn with_spheres(self, spheres: usize) -> SeedShape {
-        match self {
-            SeedShape::Chain { .. } => SeedShape::Chain { spheres },
-            SeedShape::Peanut { .. } => SeedShape::Peanut { spheres },
-        }
-    }
-
-    /// Number of spheres, where the kind of clump can be built at any count.
-    pub fn spheres(self) -> Option<usize> {
-        match self {
-            SeedShape::Chain { spheres } | SeedShape::Peanut { spheres } => Some(spheres),
-        }
-    }
-
-    /// Build the clump.
-    pub fn clump(self) -> Result<ClumpModel> {
-        match self {
-            SeedShape::Chain { spheres } if spheres >= 2 => Ok(ClumpModel::chain_peanut(spheres)),
-            SeedShape::Chain { spheres } => Err(Error::invalid(format!(
-                "seed.spheres = {spheres}: a chain needs at least 2"
-            ))),
-            SeedShape::Peanut { spheres } => crate::clump::peanut_model(spheres),
-        }
-    }
-}
+/// Which clump stands for a seed: every clump source the repose test accepts (the chain, the
+/// shipped or generated peanut, a clump file).
+pub use crate::experiments::repose::ClumpSource as SeedShape;
 
 /// The model of a seed and its contacts, as every lab experiment uses it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,6 +110,11 @@ impl LabModel {
         Ok(())
     }
 
+    /// The seed's clump (a clump file gets the seed material's density).
+    pub fn seed_clump(&self) -> Result<ClumpModel> {
+        self.seed.load(self.seed_material.density)
+    }
+
     /// The seed-steel interaction of the apparatus (repose cylinder and plate, drum).
     pub fn apparatus_interaction(&self) -> Interaction {
         let mut it = self.seed_steel.clone();
@@ -162,7 +127,7 @@ impl LabModel {
     /// The clumps the bulk tests draw from: one, or `size_classes` scaled copies at the normal
     /// quantiles (k + 1/2)/K of a relative size SD `size_sd` (mean size kept).
     pub fn clumps(&self) -> Result<Vec<ClumpModel>> {
-        let base = self.seed.clump()?;
+        let base = self.seed_clump()?;
         if self.size_sd == 0.0 || self.size_classes == 1 {
             return Ok(vec![base]);
         }

@@ -293,7 +293,7 @@ pub fn apply(model: &LabModel, name: &str, value: f64) -> Result<LabModel> {
         "size_distribution" => m.size_sd = value,
         "rolling_lever_arm" => m.contact.rolling.lever = LeverArm::CentreOfMass,
         "rolling_model" => m.contact.rolling.model = RollingModel::ElasticPlastic,
-        "sphere_count" => m.seed = m.seed.with_spheres(value.round().max(2.0) as usize),
+        "sphere_count" => m.seed = m.seed.with_spheres(value.round().max(2.0) as usize)?,
         "wall_friction" => m.apparatus_static_friction = Some(value),
         "restitution" => m.seed_steel.restitution = value,
         _ => unreachable!("every library effect is applied"),
