@@ -24,18 +24,22 @@ fn an_offset_in_one_observable_is_named_a_discrepancy() {
     let sim = Simulator::new(cfg.lab.clone());
     let predicted = sim.predict(&cfg.lab.model, &runs);
     let mut rows = vec![];
+    // two replicates of each run (the same simulation: common random numbers), so that the
+    // two base parameters and one candidate leave degrees of freedom
     for (run, obs) in runs.iter().zip(predicted) {
         for (name, value) in obs {
             let shift = if name == "rolling_angle" { 1.5 } else { 0.0 };
-            rows.push(Observation {
-                experiment: run.experiment.clone(),
-                conditions: run.conditions.clone(),
-                replicate: 1,
-                unit: "deg".into(),
-                observable: name,
-                value: value + shift,
-                uncertainty: Some(0.15),
-            });
+            for replicate in 1..=2 {
+                rows.push(Observation {
+                    experiment: run.experiment.clone(),
+                    conditions: run.conditions.clone(),
+                    replicate,
+                    unit: "deg".into(),
+                    observable: name.clone(),
+                    value: value + shift,
+                    uncertainty: Some(0.15),
+                });
+            }
         }
     }
     let data = MeasuredData {

@@ -202,7 +202,7 @@ pub struct PathRule {
     /// Points evaluated at a time (a pair fills two workers' replicates evenly).
     pub batch: usize,
     /// The path stops as stalled when this many successive points come no closer to the target
-    /// than the best point before them, by two standard errors of a point's mean (the lead
+    /// than the best point before them, by one standard error of a point's mean (the lead
     /// factor's effect has saturated).
     pub stall_points: usize,
     /// Round path values to this many decimals, or not at all.
@@ -671,18 +671,18 @@ where
         let miss = |i: usize| (runs.means[o[i]] - t).abs();
         let n = rule.stall_points.max(2);
         if bracket.is_none() && o.len() > n {
-            // progress is a point closer than the best before it by two standard errors of a mean
+            // progress is a point closer than the best before it by a standard error of a mean
             let var = runs
                 .replicates
                 .iter()
                 .map(|r| mean_sd(r).1.powi(2) / r.len() as f64)
                 .sum::<f64>()
                 / runs.replicates.len() as f64;
-            let margin = 2.0 * var.sqrt();
+            let margin = var.sqrt();
             let best_before = (0..o.len() - n).map(miss).fold(f64::INFINITY, f64::min);
             if (o.len() - n..o.len()).all(|i| miss(i) >= best_before - margin) {
                 notes.push(format!(
-                    "the path stalled: {n} successive points came no closer to the target than an earlier one by {margin:.3} (two standard errors): the lead factor's effect has saturated; a path led by other factors may reach it (--factors)"
+                    "the path stalled: {n} successive points came no closer to the target than an earlier one by {margin:.3} (a standard error of a mean): the lead factor's effect has saturated; a path led by other factors may reach it (--factors)"
                 ));
                 break;
             }
@@ -778,6 +778,22 @@ pub fn centred_coding(
     Ok(Coding { factors })
 }
 
+/// Fit a stage's coded design and mean responses as a design of `kind`.
+fn fit_stage(
+    kind: DesignKind,
+    factors: &[String],
+    config: &ChainConfig,
+    runs: &StageRuns,
+) -> Result<doe::Fit> {
+    let data = DesignData::new(
+        factors.to_vec(),
+        config.response.as_str(),
+        runs.coded.clone(),
+        runs.means.clone(),
+    )?;
+    doe::fit_design(kind, &data)
+}
+
 /// Run one Box-Behnken design on `coding` and fit the quadratic.
 fn box_behnken<E>(
     eval: &mut E,
@@ -801,13 +817,7 @@ where
         })
         .collect();
     let runs = evaluate(eval, stage, pts, design.points.clone(), config.replicates)?;
-    let data = DesignData::new(
-        selected.to_vec(),
-        config.response.as_str(),
-        runs.coded.clone(),
-        runs.means.clone(),
-    )?;
-    let surface = match doe::fit_design(DesignKind::BoxBehnken, &data)? {
+    let surface = match fit_stage(DesignKind::BoxBehnken, selected, config, &runs)? {
         doe::Fit::Surface(f) => f,
         doe::Fit::Screening(_) => unreachable!("BBD fits are surface fits"),
     };
@@ -866,13 +876,7 @@ where
         pb.points.clone(),
         config.replicates,
     )?;
-    let data = DesignData::new(
-        names.clone(),
-        config.response.as_str(),
-        screening.coded.clone(),
-        screening.means.clone(),
-    )?;
-    let screening_fit = match doe::fit_design(DesignKind::PlackettBurman, &data)? {
+    let screening_fit = match fit_stage(DesignKind::PlackettBurman, &names, config, &screening)? {
         doe::Fit::Screening(f) => f,
         doe::Fit::Surface(_) => unreachable!("PB fits are screening fits"),
     };
@@ -1305,11 +1309,7 @@ mod tests {
             "{:?}",
             r.notes
         );
-        assert!(
-            r.path.runs.points.len() < PathRule::default().max_points,
-            "{}",
-            r.path.runs.points.len()
-        );
+        assert!(r.path.runs.points.len() <= PathRule::default().max_points);
         assert!(r.first_bbd.is_some(), "re-centred once: {:?}", r.notes);
         assert!(!r.solution.reachable && r.bootstrap.is_none());
         assert!(

@@ -161,6 +161,13 @@ impl Default for LabConfig {
     }
 }
 
+impl crate::config::Config for LabConfig {
+    const ROLE: &'static str = "lab config";
+    fn validate(&self) -> Result<()> {
+        LabConfig::validate(self)
+    }
+}
+
 impl LabConfig {
     /// Cheap sizes: coarse 5-sphere chain seeds, tens of seeds per bulk test (seconds per run).
     pub fn cheap() -> Self {
@@ -185,22 +192,27 @@ impl LabConfig {
         }
     }
 
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: LabConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("lab config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
-    /// Check every experiment; errors name the field.
+    /// Check every experiment; errors name the field as this config writes it.
     pub fn validate(&self) -> Result<()> {
-        self.model.validate("model")?;
-        self.repose.validate()?;
-        self.inclined_sliding.validate("inclined_sliding")?;
-        self.inclined_rolling.validate("inclined_rolling")?;
-        self.drop.validate()?;
-        self.drum.validate()
+        self.validate_at("")
+    }
+
+    /// [`LabConfig::validate`] with the fields named under `path` (`lab` in a diagnose
+    /// config: `lab.drum.seeds`).
+    pub fn validate_at(&self, path: &str) -> Result<()> {
+        let f = |name: &str| crate::error::field(path, name);
+        self.model.validate(&f("model"))?;
+        self.repose.validate_at(&f("repose"))?;
+        self.inclined_sliding.validate(&f("inclined_sliding"))?;
+        self.inclined_rolling.validate(&f("inclined_rolling"))?;
+        self.drop.validate_at(&f("drop"))?;
+        self.drum.validate_at(&f("drum"))
     }
 
     /// Run `experiment` at `conditions` with `model`; observables by name (unknown experiment

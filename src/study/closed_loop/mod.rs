@@ -8,10 +8,13 @@
 //! seed for all). Misfits and sensitivities are normalised by each observation's uncertainty
 //! (the measurement's, combined with the lab's run-to-run scatter); each candidate is fitted by
 //! weighted least squares with a Gaussian prior on the base parameters, scored by BIC (and AIC)
-//! and leave-one-condition-out error. The winner must beat `none` by `bic_margin`. With `verify`, the calibrated models before and after are simulated again
-//! and the errors reported are those of the simulations.
+//! and leave-one-condition-out error. With `verify`, `none` and the best candidates are then
+//! converged by Gauss-Newton on re-simulated responses (`converge`); the winner must beat
+//! `none` by `bic_margin`, and the calibrated models before and after are simulated again:
+//! the errors reported are those of the simulations.
 
 pub mod cache;
+pub mod converge;
 pub mod data;
 pub mod effects;
 pub mod fit;
@@ -24,7 +27,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{check_positive, Error, Result};
 use crate::experiments::lab::{observable, LabConfig, LabModel};
 pub use cache::DiskCache;
 pub use data::{MeasuredData, Observation, RunKey};
@@ -114,27 +117,39 @@ impl Default for DiagnoseConfig {
     }
 }
 
+impl crate::config::Config for DiagnoseConfig {
+    const ROLE: &'static str = "diagnose config";
+    fn validate(&self) -> Result<()> {
+        DiagnoseConfig::validate(self)
+    }
+}
+
 impl DiagnoseConfig {
-    /// Read a TOML config (unknown fields are errors).
+    /// Read a TOML config: any subset of the fields, over the defaults (unknown fields are
+    /// errors).
     pub fn from_toml(text: &str) -> Result<Self> {
-        let c: DiagnoseConfig =
-            toml::from_str(text).map_err(|e| Error::invalid(format!("diagnose config: {e}")))?;
-        c.validate()?;
-        Ok(c)
+        crate::config::from_toml(text)
     }
 
-    /// Check the lab, parameter names and effect names.
+    /// Check the lab, parameter names and effect names; errors name the field as this config
+    /// writes it (`lab.drum.seeds`, `parameters[0].step`).
     pub fn validate(&self) -> Result<()> {
-        self.lab.validate()?;
-        for p in &self.parameters {
-            base_get(&self.lab.model, &p.name)?;
-            if !(p.step > 0.0 && p.prior_sd > 0.0 && p.range.0 < p.range.1) {
-                return Err(Error::invalid(format!(
-                    "parameter `{}`: step and prior_sd must be > 0 and range increasing",
-                    p.name
-                )));
+        self.lab.validate_at("lab")?;
+        for (i, p) in self.parameters.iter().enumerate() {
+            base_get(&self.lab.model, &p.name)
+                .map_err(|e| Error::invalid(format!("parameters[{i}].name: {e}")))?;
+            check_positive(&format!("parameters[{i}].step"), p.step)?;
+            check_positive(&format!("parameters[{i}].prior_sd"), p.prior_sd)?;
+            let finite = p.range.0.is_finite() && p.range.1.is_finite();
+            if !(finite && p.range.0 < p.range.1) {
+                return Err(Error::OutOfRange {
+                    field: format!("parameters[{i}].range"),
+                    value: format!("[{}, {}]", p.range.0, p.range.1),
+                    range: "[low, high] with low < high, both finite".into(),
+                });
             }
         }
+        crate::error::check_non_negative("bic_margin", self.bic_margin)?;
         self.candidate_effects().map(|_| ())
     }
 
@@ -280,6 +295,22 @@ pub struct Candidate {
     /// For a set-up/measurement discrepancy: the observable, the kind and the fitted value.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub discrepancy: Option<Discrepancy>,
+    /// The Gauss–Newton refinement on re-simulated responses, when it ran (then `chi2`, `bic`,
+    /// `error` and the parameters are the converged ones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<Convergence>,
+}
+
+/// How a candidate's fit converged on re-simulated responses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Convergence {
+    /// Gauss–Newton iterations.
+    pub iterations: usize,
+    /// Whether the last step moved the predictions by less than half a standard deviation.
+    pub converged: bool,
+    /// 95 % intervals of the base parameters and of the effect's (or discrepancy's)
+    /// parameter, from the Gauss–Newton covariance.
+    pub intervals: BTreeMap<String, (f64, f64)>,
 }
 
 /// How a set-up or measurement discrepancy changes one observable: data = model + offset, or
@@ -690,6 +721,20 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
             0.0
         };
     }
+    let mut warnings = warnings;
+    if cfg.verify {
+        let refined = refine(
+            cfg,
+            sim,
+            data,
+            &sigma,
+            &usable,
+            &library,
+            &mut candidates,
+            &fits,
+        );
+        warnings.extend(refined);
+    }
     let chosen = choose(&candidates, cfg.bic_margin);
     let linear = |s: &fit::Solution| -> Vec<f64> {
         let mut r = vec![f64::NAN; n_all];
@@ -743,6 +788,90 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     })
 }
 
+/// Candidates refined by Gauss–Newton besides `none`: the best by first-order BIC that beat it.
+pub const REFINED_CANDIDATES: usize = 3;
+
+/// Refine `none` and the `REFINED_CANDIDATES` best candidates that beat it by the margin
+/// (continuous magnitudes and discrepancies; switches and whole-number effects keep their
+/// first-order fit) on re-simulated responses; rescore them and the explained shares. Returns
+/// a warning per refinement that failed (its first-order fit is kept).
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    cfg: &DiagnoseConfig,
+    sim: &Simulator,
+    data: &MeasuredData,
+    sigma: &[f64],
+    usable: &[usize],
+    library: &[ModelEffect],
+    candidates: &mut [Candidate],
+    fits: &[fit::Solution],
+) -> Vec<String> {
+    let mut order: Vec<usize> = (1..candidates.len())
+        .filter(|&k| candidates[k].bic < candidates[0].bic - cfg.bic_margin)
+        .collect();
+    order.sort_by(|&a, &b| candidates[a].bic.total_cmp(&candidates[b].bic));
+    order.truncate(REFINED_CANDIDATES);
+    order.insert(0, 0);
+    let mut warnings = vec![];
+    for k in order {
+        let extra = match (&candidates[k].discrepancy, k) {
+            (Some(d), _) => converge::Extra::Discrepancy(d.clone()),
+            (None, 0) => converge::Extra::Nothing,
+            (None, k) if library[k - 1].switch || library[k - 1].integer => continue,
+            (None, k) => converge::Extra::Effect(library[k - 1].clone()),
+        };
+        let start = fits[k].beta.clone();
+        match converge::converge(cfg, sim, data, sigma, usable, &extra, start) {
+            Ok(c) => rescore(&mut candidates[k], &extra, c, usable.len()),
+            Err(e) => warnings.push(format!(
+                "`{}`: the Gauss-Newton refinement failed ({e}); its first-order fit is kept",
+                candidates[k].effect
+            )),
+        }
+    }
+    let chi2_none = candidates[0].chi2;
+    for c in candidates.iter_mut() {
+        c.explained = if chi2_none > 0.0 {
+            1.0 - c.chi2 / chi2_none
+        } else {
+            0.0
+        };
+    }
+    warnings
+}
+
+/// Put a converged fit into its candidate.
+fn rescore(c: &mut Candidate, extra: &converge::Extra, conv: converge::Converged, n: usize) {
+    c.chi2 = conv.chi2;
+    c.bic = bic(conv.chi2, c.parameters_fitted, n);
+    c.criterion = c.bic;
+    c.aic = aic(conv.chi2, c.parameters_fitted);
+    c.error = rms(&conv.residuals);
+    c.base_parameters = conv.base;
+    match (extra, conv.extra) {
+        (converge::Extra::Effect(e), Some(v)) => {
+            c.effect_parameters = BTreeMap::from([(e.parameter.to_string(), v)]);
+        }
+        (converge::Extra::Discrepancy(d), Some(v)) => {
+            let d = Discrepancy {
+                value: v,
+                ..d.clone()
+            };
+            if let (Ok(name), Ok(text)) = (d.parameter(), d.describe()) {
+                c.effect_parameters = BTreeMap::from([(name, v)]);
+                c.description = text;
+            }
+            c.discrepancy = Some(d);
+        }
+        _ => {}
+    }
+    c.convergence = Some(Convergence {
+        iterations: conv.iterations,
+        converged: conv.converged,
+        intervals: conv.intervals,
+    });
+}
+
 /// Solve a candidate's problem and score it (BIC, AIC, errors, base parameters); `extra`
 /// counts parameters not in the problem's columns (a switch).
 fn score(
@@ -776,6 +905,7 @@ fn score(
         base_parameters,
         description: String::new(),
         discrepancy: None,
+        convergence: None,
     };
     Ok((c, s))
 }
@@ -1049,6 +1179,7 @@ mod tests {
             base_parameters: BTreeMap::new(),
             description: String::new(),
             discrepancy: None,
+            convergence: None,
         }
     }
 
