@@ -8,9 +8,13 @@
 //! seed for all). Misfits and sensitivities are normalised by each observation's uncertainty
 //! (the measurement's, combined with the lab's run-to-run scatter); each candidate is fitted by
 //! weighted least squares with a Gaussian prior on the base parameters, scored by BIC (and AIC)
-//! and leave-one-condition-out error. The winner must beat `none` by `bic_margin`. With `verify`, the calibrated models before and after are simulated again
-//! and the errors reported are those of the simulations.
+//! and leave-one-condition-out error. With `verify`, `none` and the best candidates are then
+//! converged by Gauss-Newton on re-simulated responses (`converge`); the winner must beat
+//! `none` by `bic_margin`, and the calibrated models before and after are simulated again:
+//! the errors reported are those of the simulations.
 
+pub mod cache;
+pub mod converge;
 pub mod data;
 pub mod effects;
 pub mod fit;
@@ -25,8 +29,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive, Error, Result};
 use crate::experiments::lab::{observable, LabConfig, LabModel};
+pub use cache::DiskCache;
 pub use data::{MeasuredData, Observation, RunKey};
-pub use effects::{apply, effect, EffectSpec, EffectValue, EFFECTS};
+pub use effects::{apply, effect, for_model, EffectSpec, EffectValue, ModelEffect, EFFECTS};
 use fit::{aic, bic, rms, Problem};
 
 /// A base parameter that the loop calibrates.
@@ -77,12 +82,17 @@ pub struct DiagnoseConfig {
     pub lab: LabConfig,
     /// The base parameters calibrated.
     pub parameters: Vec<BaseParameter>,
-    /// Candidate effects (names from the library; `none` is always included).
+    /// Candidate effects (names from the library; `none` is always included). Empty: every
+    /// library effect that applies to the declared model, the others left out with a warning;
+    /// a named effect that does not apply is an error.
     pub effects: Vec<String>,
     /// BIC units by which an effect must beat `none`.
     pub bic_margin: f64,
     /// Simulate the calibrated models before and after (else first-order predictions).
     pub verify: bool,
+    /// RMS of normalised residuals above which the residual after the chosen candidate is
+    /// reported as not explained by any candidate.
+    pub unexplained_error: f64,
 }
 
 impl Default for DiagnoseConfig {
@@ -99,9 +109,10 @@ impl Default for DiagnoseConfig {
                 p("seed_seed.static_friction", 0.1, 0.15, (0.1, 1.0)),
                 p("seed_seed.rolling_friction", 0.15, 0.15, (0.02, 1.0)),
             ],
-            effects: EFFECTS.iter().skip(1).map(|e| e.name.to_string()).collect(),
+            effects: vec![],
             bic_margin: 2.0,
             verify: true,
+            unexplained_error: 2.0,
         }
     }
 }
@@ -138,20 +149,41 @@ impl DiagnoseConfig {
                 });
             }
         }
-        for e in &self.effects {
-            effect(e)?;
+        crate::error::check_non_negative("bic_margin", self.bic_margin)?;
+        self.candidate_effects().map(|_| ())
+    }
+
+    /// The candidate effects carried to the declared model, and a warning for each library
+    /// effect left out because it does not apply (checked before any simulation).
+    pub fn candidate_effects(&self) -> Result<(Vec<ModelEffect>, Vec<String>)> {
+        let m = &self.lab.model;
+        if !self.effects.is_empty() {
+            let named = self.effects.iter().map(|e| for_model(e, m));
+            return Ok((named.collect::<Result<_>>()?, vec![]));
         }
-        crate::error::check_non_negative("bic_margin", self.bic_margin)
+        let (mut kept, mut warnings) = (vec![], vec![]);
+        for spec in EFFECTS.iter().skip(1) {
+            match for_model(spec.name, m) {
+                Ok(e) => kept.push(e),
+                Err(e) => warnings.push(format!("{e}; left out")),
+            }
+        }
+        Ok((kept, warnings))
     }
 }
 
-/// Runs the lab with a cache: one simulation per (model, run), reused within a process.
+/// Runs the lab with a cache: one simulation per (model, run), reused within a process and,
+/// with a [`DiskCache`], across processes.
 pub struct Simulator {
     /// The lab.
     pub lab: LabConfig,
+    lab_key: String,
     cache: Mutex<HashMap<String, BTreeMap<String, f64>>>,
-    /// Simulations run (cache misses).
+    disk: Option<DiskCache>,
+    /// Simulations run (misses of both caches).
     pub simulations: std::sync::atomic::AtomicUsize,
+    /// Runs read back from the disk cache.
+    pub disk_hits: std::sync::atomic::AtomicUsize,
     /// Runs that failed (label and error), reported as missing observables.
     pub failures: Mutex<Vec<String>>,
 }
@@ -160,37 +192,62 @@ impl Simulator {
     /// A simulator of `lab` with an empty cache.
     pub fn new(lab: LabConfig) -> Self {
         Simulator {
+            lab_key: serde_json::to_string(&lab).expect("lab serialises"),
             lab,
             cache: Mutex::new(HashMap::new()),
+            disk: None,
             simulations: Default::default(),
+            disk_hits: Default::default(),
             failures: Mutex::new(vec![]),
         }
+    }
+
+    /// The same simulator keeping every finished run in `dir` (one JSON file per run).
+    pub fn with_disk_cache(self, dir: &std::path::Path) -> Result<Self> {
+        Ok(Simulator {
+            disk: Some(DiskCache::open(dir)?),
+            ..self
+        })
+    }
+
+    /// Observables of one run: from memory, from disk, or simulated (and stored in both).
+    fn run_cached(&self, mkey: &str, model: &LabModel, run: &RunKey) -> BTreeMap<String, f64> {
+        use std::sync::atomic::Ordering::SeqCst;
+        let key = format!("{}|{mkey}|{}", self.lab_key, run.label());
+        if let Some(v) = self.cache.lock().unwrap().get(&key) {
+            return v.clone();
+        }
+        if let Some(v) = self.disk.as_ref().and_then(|d| d.get(&key)) {
+            self.disk_hits.fetch_add(1, SeqCst);
+            self.cache.lock().unwrap().insert(key, v.clone());
+            return v;
+        }
+        self.simulations.fetch_add(1, SeqCst);
+        let v = match self.lab.run(&run.experiment, &run.conditions, model) {
+            Ok(v) => v,
+            Err(e) => {
+                self.failures
+                    .lock()
+                    .unwrap()
+                    .push(format!("{}: {e}", run.label()));
+                return BTreeMap::new();
+            }
+        };
+        if let Some(Err(e)) = self.disk.as_ref().map(|d| d.put(&key, &v)) {
+            self.failures
+                .lock()
+                .unwrap()
+                .push(format!("{}: not cached on disk: {e}", run.label()));
+        }
+        self.cache.lock().unwrap().insert(key, v.clone());
+        v
     }
 
     /// Observables of every run under `model` (runs in parallel; a failed run gives none).
     pub fn predict(&self, model: &LabModel, runs: &[RunKey]) -> Vec<BTreeMap<String, f64>> {
         let mkey = serde_json::to_string(model).expect("model serialises");
         runs.par_iter()
-            .map(|run| {
-                let key = format!("{mkey}|{}", run.label());
-                if let Some(v) = self.cache.lock().unwrap().get(&key) {
-                    return v.clone();
-                }
-                self.simulations
-                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                let v = match self.lab.run(&run.experiment, &run.conditions, model) {
-                    Ok(v) => v,
-                    Err(e) => {
-                        self.failures
-                            .lock()
-                            .unwrap()
-                            .push(format!("{}: {e}", run.label()));
-                        BTreeMap::new()
-                    }
-                };
-                self.cache.lock().unwrap().insert(key, v.clone());
-                v
-            })
+            .map(|run| self.run_cached(&mkey, model, run))
             .collect()
     }
 
@@ -233,6 +290,150 @@ pub struct Candidate {
     pub effect_parameters: BTreeMap<String, f64>,
     /// Base parameters fitted.
     pub base_parameters: BTreeMap<String, f64>,
+    /// What it stands for.
+    pub description: String,
+    /// For a set-up/measurement discrepancy: the observable, the kind and the fitted value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub discrepancy: Option<Discrepancy>,
+    /// The Gauss–Newton refinement on re-simulated responses, when it ran (then `chi2`, `bic`,
+    /// `error` and the parameters are the converged ones).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<Convergence>,
+}
+
+/// How a candidate's fit converged on re-simulated responses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Convergence {
+    /// Gauss–Newton iterations.
+    pub iterations: usize,
+    /// Whether the last step moved the predictions by less than half a standard deviation.
+    pub converged: bool,
+    /// 95 % intervals of the base parameters and of the effect's (or discrepancy's)
+    /// parameter, from the Gauss–Newton covariance.
+    pub intervals: BTreeMap<String, (f64, f64)>,
+}
+
+/// How a set-up or measurement discrepancy changes one observable: data = model + offset, or
+/// data = model (1 + scale).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DiscrepancyKind {
+    /// A plain offset in the observable's unit.
+    Offset,
+    /// A relative scale.
+    Scale,
+}
+
+/// A set-up or measurement discrepancy between model and data in one observable.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Discrepancy {
+    /// The observable.
+    pub observable: String,
+    /// Offset or scale.
+    pub kind: DiscrepancyKind,
+    /// The offset (in the observable's unit) or the relative scale.
+    pub value: f64,
+}
+
+impl Discrepancy {
+    /// `offset` or `scale`.
+    fn kind_name(&self) -> &'static str {
+        match self.kind {
+            DiscrepancyKind::Offset => "offset",
+            DiscrepancyKind::Scale => "scale",
+        }
+    }
+
+    /// Candidate name, e.g. `offset:angle_of_repose`.
+    pub fn name(&self) -> String {
+        format!("{}:{}", self.kind_name(), self.observable)
+    }
+
+    /// Parameter name with its unit, e.g. `offset_deg`, `scale`.
+    pub fn parameter(&self) -> Result<String> {
+        let unit = observable(&self.observable)?.unit;
+        Ok(match (self.kind, unit) {
+            (DiscrepancyKind::Offset, u) if u != "1" => format!("offset_{u}"),
+            _ => self.kind_name().to_string(),
+        })
+    }
+
+    /// The prediction `p` of `obs` with the discrepancy.
+    pub fn apply(&self, obs: &str, p: f64) -> f64 {
+        match (obs == self.observable, self.kind) {
+            (false, _) => p,
+            (true, DiscrepancyKind::Offset) => p + self.value,
+            (true, DiscrepancyKind::Scale) => p * (1.0 + self.value),
+        }
+    }
+
+    /// In words: `set-up/measurement discrepancy in angle_of_repose: +3.2 deg`.
+    pub fn describe(&self) -> Result<String> {
+        let unit = observable(&self.observable)?.unit;
+        let what = match self.kind {
+            DiscrepancyKind::Offset => format!("{:+.4} {unit}", self.value),
+            DiscrepancyKind::Scale => format!("x {:.4}", 1.0 + self.value),
+        };
+        Ok(format!(
+            "set-up/measurement discrepancy in {}: {what}",
+            self.observable
+        ))
+    }
+}
+
+/// The discrepancy candidates of the usable rows (with the declared model's predictions `f0`
+/// and normalising SDs `sigma`) and each one's normalised column: an offset for every
+/// observable seen at least twice (an offset fitted to one observation explains it by
+/// construction), and a scale where its predictions are positive and not all equal.
+pub fn discrepancies(
+    rows: &[&Observation],
+    f0: &[f64],
+    sigma: &[f64],
+) -> Vec<(Discrepancy, Vec<f64>)> {
+    let mut names: Vec<&str> = rows.iter().map(|r| r.observable.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    let mut out = vec![];
+    for name in names {
+        let of: Vec<usize> = (0..rows.len())
+            .filter(|&i| rows[i].observable == name)
+            .collect();
+        if of.len() < 2 {
+            continue;
+        }
+        let column = |value: &dyn Fn(usize) -> f64| -> Vec<f64> {
+            (0..rows.len())
+                .map(|i| match rows[i].observable == name {
+                    true => value(i) / sigma[i],
+                    false => 0.0,
+                })
+                .collect()
+        };
+        let d = |kind| Discrepancy {
+            observable: name.to_string(),
+            kind,
+            value: 0.0,
+        };
+        out.push((d(DiscrepancyKind::Offset), column(&|_| 1.0)));
+        let (lo, hi) = of.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &i| {
+            (lo.min(f0[i]), hi.max(f0[i]))
+        });
+        if lo > 0.0 && hi > lo * 1.01 {
+            out.push((d(DiscrepancyKind::Scale), column(&|i| f0[i])));
+        }
+    }
+    out
+}
+
+/// A candidate that the data cannot tell from the chosen one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Alternative {
+    /// Effect name.
+    pub effect: String,
+    /// Its BIC.
+    pub bic: f64,
+    /// Share of the base model's chi^2 it explains.
+    pub explained: f64,
 }
 
 /// The outcome of a diagnosis: what `diagnose --json` prints.
@@ -242,6 +443,16 @@ pub struct Diagnosis {
     pub effect: String,
     /// Its parameters.
     pub effect_parameters: BTreeMap<String, f64>,
+    /// What it stands for (a physical effect, or a set-up/measurement discrepancy).
+    pub description: String,
+    /// Why: the BIC gain against `none`, a rejection, an unexplained residual.
+    pub reason: String,
+    /// The best candidate by BIC when its error did not fall (so not reported).
+    pub rejected: Option<String>,
+    /// The error after stays above `unexplained_error`: not explained by any candidate.
+    pub unexplained: bool,
+    /// Candidates within the BIC margin of the chosen one: the data cannot tell them apart.
+    pub indistinguishable: Vec<Alternative>,
     /// RMS of normalised residuals of the calibrated base model.
     pub error_before: f64,
     /// RMS of normalised residuals of the re-calibrated model with the effect.
@@ -260,14 +471,18 @@ pub struct Diagnosis {
     pub verified: bool,
     /// Observations used.
     pub observations: usize,
-    /// Simulations run.
+    /// Simulations run by this process (runs found in the disk cache are not simulated).
     pub simulations: usize,
+    /// Runs read back from the disk cache.
+    pub cache_hits: usize,
     /// Normalised residuals per observation, before.
     pub residuals_before: Vec<f64>,
     /// Normalised residuals per observation, after.
     pub residuals_after: Vec<f64>,
     /// Runs that failed to simulate.
     pub failures: Vec<String>,
+    /// Library effects left out because they do not apply to the declared model.
+    pub warnings: Vec<String>,
 }
 
 /// The normalising SD of each observation: its uncertainty combined with the lab's scatter.
@@ -301,8 +516,8 @@ pub fn shared_models(cfg: &DiagnoseConfig) -> Result<Vec<LabModel>> {
     for p in &cfg.parameters {
         out.push(base_set(m0, &p.name, base_get(m0, &p.name)? + p.step)?);
     }
-    for e in &cfg.effects {
-        out.push(apply(m0, e, effect(e)?.reference)?);
+    for e in cfg.candidate_effects()?.0 {
+        out.push(apply(m0, e.name, e.reference)?);
     }
     Ok(out)
 }
@@ -398,8 +613,8 @@ pub fn identifiability(
         columns.push(format!("{} {:+}", p.name, p.step));
         shifts.push(over(col, p.step));
     }
-    for (e, col) in cfg.effects.iter().zip(&sens.effect_shift) {
-        columns.push(e.clone());
+    for (e, col) in cfg.candidate_effects()?.0.iter().zip(&sens.effect_shift) {
+        columns.push(e.name.to_string());
         shifts.push(over(col, 1.0));
     }
     Ok(Identifiability {
@@ -465,71 +680,37 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     let norm = |col: &[f64]| -> Vec<f64> { usable.iter().map(|&i| col[i] / sigma[i]).collect() };
     let base_cols: Vec<Vec<f64>> = sens.jacobian.iter().map(|c| norm(c)).collect();
     let m0 = &cfg.lab.model;
+    let (library, warnings) = cfg.candidate_effects()?;
+    let none = for_model("none", m0)?;
     let mut candidates = vec![];
     let mut fits = vec![];
-    for (k, name) in std::iter::once("none".to_string())
-        .chain(cfg.effects.iter().cloned())
-        .enumerate()
-    {
-        let spec = effect(&name)?;
-        let mut columns = base_cols.clone();
-        let mut prior: Vec<f64> = cfg.parameters.iter().map(|p| p.prior_sd).collect();
-        let mut bounds: Vec<(f64, f64)> = cfg
-            .parameters
-            .iter()
-            .map(|p| {
-                let v = base_get(m0, &p.name).unwrap();
-                (p.range.0 - v, p.range.1 - v)
-            })
-            .collect();
-        let mut zk = z.clone();
-        let p0 = effects::base_value(&name, m0)?;
+    let n = usable.len();
+    for (k, spec) in std::iter::once(&none).chain(&library).enumerate() {
+        let shift = (k > 0).then(|| norm(&sens.effect_shift[k - 1]));
+        let problem = effect_problem(cfg, spec, &z, &base_cols, shift, &group)?;
+        let (mut c, s) = score(
+            cfg,
+            spec.name,
+            &problem,
+            usize::from(k > 0 && spec.switch),
+            n,
+        )?;
         if k > 0 {
-            let shift = norm(&sens.effect_shift[k - 1]);
-            if spec.switch {
-                zk.iter_mut().zip(&shift).for_each(|(a, s)| *a -= s);
-            } else {
-                // amplitude a: parameter p0 + a (reference - p0), within [0, top of range]
-                columns.push(shift);
-                prior.push(f64::INFINITY);
-                bounds.push((0.0, (spec.range.1 - p0) / (spec.reference - p0)));
-            }
+            let a = s.beta.get(cfg.parameters.len()).copied().unwrap_or(1.0);
+            c.effect_parameters
+                .insert(spec.parameter.to_string(), spec.value_at(a));
         }
-        let problem = Problem {
-            z: zk,
-            columns,
-            prior,
-            bounds,
-            group: group.clone(),
-        };
-        let s = problem.solve();
-        let kpar = cfg.parameters.len() + usize::from(k > 0);
-        let mut base_parameters = BTreeMap::new();
-        for (j, p) in cfg.parameters.iter().enumerate() {
-            base_parameters.insert(p.name.clone(), base_get(m0, &p.name)? + s.beta[j]);
-        }
-        let mut effect_parameters = BTreeMap::new();
-        if k > 0 {
-            let v = match spec.switch {
-                true => spec.reference,
-                false => p0 + s.beta[cfg.parameters.len()] * (spec.reference - p0),
-            };
-            effect_parameters.insert(spec.parameter.to_string(), round_if(spec, v));
-        }
-        let b = bic(s.chi2, kpar, usable.len());
-        candidates.push(Candidate {
-            effect: name.clone(),
-            criterion: b,
-            bic: b,
-            aic: aic(s.chi2, kpar),
-            chi2: s.chi2,
-            parameters_fitted: kpar,
-            explained: 0.0,
-            error: rms(&s.residuals),
-            held_out_error: rms(&s.held_out),
-            effect_parameters,
-            base_parameters,
-        });
+        c.description = spec.doc.clone();
+        candidates.push(c);
+        fits.push(s);
+    }
+    let rows: Vec<&Observation> = usable.iter().map(|&i| &data.rows[i]).collect();
+    let f0: Vec<f64> = usable.iter().map(|&i| sens.f0[i]).collect();
+    let sig: Vec<f64> = usable.iter().map(|&i| sigma[i]).collect();
+    let base = effect_problem(cfg, &none, &z, &base_cols, None, &group)?;
+    for (d, column) in discrepancies(&rows, &f0, &sig) {
+        let (c, s) = score_discrepancy(cfg, &base, d, column)?;
+        candidates.push(c);
         fits.push(s);
     }
     let chi2_none = candidates[0].chi2;
@@ -540,15 +721,21 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
             0.0
         };
     }
-    let best = choose(&candidates, cfg.bic_margin);
-    let model_of = |c: &Candidate| -> Result<LabModel> {
-        let mut m = m0.clone();
-        for (name, v) in &c.base_parameters {
-            m = base_set(&m, name, *v)?;
-        }
-        let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
-        apply(&m, &c.effect, v)
-    };
+    let mut warnings = warnings;
+    if cfg.verify {
+        let refined = refine(
+            cfg,
+            sim,
+            data,
+            &sigma,
+            &usable,
+            &library,
+            &mut candidates,
+            &fits,
+        );
+        warnings.extend(refined);
+    }
+    let chosen = choose(&candidates, cfg.bic_margin);
     let linear = |s: &fit::Solution| -> Vec<f64> {
         let mut r = vec![f64::NAN; n_all];
         for (j, &i) in usable.iter().enumerate() {
@@ -556,34 +743,369 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         }
         r
     };
-    let (res_before, res_after, verified) = if cfg.verify {
-        let rb = simulated_residuals(sim, &model_of(&candidates[0])?, data, &sigma);
-        let ra = match best {
-            0 => rb.clone(),
-            _ => simulated_residuals(sim, &model_of(&candidates[best])?, data, &sigma),
-        };
-        (rb, ra, true)
-    } else {
-        (linear(&fits[0]), linear(&fits[best]), false)
+    let residuals_of = |k: usize| -> Result<Vec<f64>> {
+        match cfg.verify {
+            true => candidate_residuals(sim, m0, &candidates[k], data, &sigma),
+            false => Ok(linear(&fits[k])),
+        }
     };
-    let finite = |v: &[f64]| -> Vec<f64> { v.iter().copied().filter(|x| x.is_finite()).collect() };
+    let res_before = residuals_of(0)?;
+    let res_chosen = match chosen {
+        0 => res_before.clone(),
+        k => residuals_of(k)?,
+    };
+    let (error_before, error_chosen) = (finite_rms(&res_before), finite_rms(&res_chosen));
+    let v = verdict(&candidates, chosen, error_before, error_chosen, cfg);
+    let best = v.best;
+    let res_after = match best == chosen {
+        true => res_chosen,
+        false => res_before.clone(),
+    };
+    let error_after = finite_rms(&res_after);
     Ok(Diagnosis {
         effect: candidates[best].effect.clone(),
         effect_parameters: candidates[best].effect_parameters.clone(),
-        error_before: rms(&finite(&res_before)),
-        error_after: rms(&finite(&res_after)),
+        description: candidates[best].description.clone(),
+        reason: v.reason,
+        rejected: v.rejected,
+        unexplained: v.unexplained,
+        indistinguishable: indistinguishable(&candidates, best, cfg.bic_margin),
+        error_before,
+        error_after,
         held_out_error_before: candidates[0].held_out_error,
         held_out_error_after: candidates[best].held_out_error,
         base_parameters_before: candidates[0].base_parameters.clone(),
         base_parameters_after: candidates[best].base_parameters.clone(),
         candidates,
-        verified,
+        verified: cfg.verify,
         observations: usable.len(),
         simulations: sim.simulations.load(std::sync::atomic::Ordering::SeqCst),
+        cache_hits: sim.disk_hits.load(std::sync::atomic::Ordering::SeqCst),
         residuals_before: res_before,
         residuals_after: res_after,
         failures: sim.failures.lock().unwrap().clone(),
+        warnings,
     })
+}
+
+/// Candidates refined by Gauss–Newton besides `none`: the best by first-order BIC that beat it.
+pub const REFINED_CANDIDATES: usize = 3;
+
+/// Refine `none` and the `REFINED_CANDIDATES` best candidates that beat it by the margin
+/// (continuous magnitudes and discrepancies; switches and whole-number effects keep their
+/// first-order fit) on re-simulated responses; rescore them and the explained shares. Returns
+/// a warning per refinement that failed (its first-order fit is kept).
+#[allow(clippy::too_many_arguments)]
+fn refine(
+    cfg: &DiagnoseConfig,
+    sim: &Simulator,
+    data: &MeasuredData,
+    sigma: &[f64],
+    usable: &[usize],
+    library: &[ModelEffect],
+    candidates: &mut [Candidate],
+    fits: &[fit::Solution],
+) -> Vec<String> {
+    let mut order: Vec<usize> = (1..candidates.len())
+        .filter(|&k| candidates[k].bic < candidates[0].bic - cfg.bic_margin)
+        .collect();
+    order.sort_by(|&a, &b| candidates[a].bic.total_cmp(&candidates[b].bic));
+    order.truncate(REFINED_CANDIDATES);
+    order.insert(0, 0);
+    let mut warnings = vec![];
+    for k in order {
+        let extra = match (&candidates[k].discrepancy, k) {
+            (Some(d), _) => converge::Extra::Discrepancy(d.clone()),
+            (None, 0) => converge::Extra::Nothing,
+            (None, k) if library[k - 1].switch || library[k - 1].integer => continue,
+            (None, k) => converge::Extra::Effect(library[k - 1].clone()),
+        };
+        let start = fits[k].beta.clone();
+        match converge::converge(cfg, sim, data, sigma, usable, &extra, start) {
+            Ok(c) => rescore(&mut candidates[k], &extra, c, usable.len()),
+            Err(e) => warnings.push(format!(
+                "`{}`: the Gauss-Newton refinement failed ({e}); its first-order fit is kept",
+                candidates[k].effect
+            )),
+        }
+    }
+    let chi2_none = candidates[0].chi2;
+    for c in candidates.iter_mut() {
+        c.explained = if chi2_none > 0.0 {
+            1.0 - c.chi2 / chi2_none
+        } else {
+            0.0
+        };
+    }
+    warnings
+}
+
+/// Put a converged fit into its candidate.
+fn rescore(c: &mut Candidate, extra: &converge::Extra, conv: converge::Converged, n: usize) {
+    c.chi2 = conv.chi2;
+    c.bic = bic(conv.chi2, c.parameters_fitted, n);
+    c.criterion = c.bic;
+    c.aic = aic(conv.chi2, c.parameters_fitted);
+    c.error = rms(&conv.residuals);
+    c.base_parameters = conv.base;
+    match (extra, conv.extra) {
+        (converge::Extra::Effect(e), Some(v)) => {
+            c.effect_parameters = BTreeMap::from([(e.parameter.to_string(), v)]);
+        }
+        (converge::Extra::Discrepancy(d), Some(v)) => {
+            let d = Discrepancy {
+                value: v,
+                ..d.clone()
+            };
+            if let (Ok(name), Ok(text)) = (d.parameter(), d.describe()) {
+                c.effect_parameters = BTreeMap::from([(name, v)]);
+                c.description = text;
+            }
+            c.discrepancy = Some(d);
+        }
+        _ => {}
+    }
+    c.convergence = Some(Convergence {
+        iterations: conv.iterations,
+        converged: conv.converged,
+        intervals: conv.intervals,
+    });
+}
+
+/// Solve a candidate's problem and score it (BIC, AIC, errors, base parameters); `extra`
+/// counts parameters not in the problem's columns (a switch).
+fn score(
+    cfg: &DiagnoseConfig,
+    name: &str,
+    problem: &Problem,
+    extra: usize,
+    n: usize,
+) -> Result<(Candidate, fit::Solution)> {
+    let s = problem.solve()?;
+    let k = problem.columns.len() + extra;
+    let mut base_parameters = BTreeMap::new();
+    for (j, p) in cfg.parameters.iter().enumerate() {
+        base_parameters.insert(
+            p.name.clone(),
+            base_get(&cfg.lab.model, &p.name)? + s.beta[j],
+        );
+    }
+    let b = bic(s.chi2, k, n);
+    let c = Candidate {
+        effect: name.to_string(),
+        criterion: b,
+        bic: b,
+        aic: aic(s.chi2, k),
+        chi2: s.chi2,
+        parameters_fitted: k,
+        explained: 0.0,
+        error: rms(&s.residuals),
+        held_out_error: rms(&s.held_out),
+        effect_parameters: BTreeMap::new(),
+        base_parameters,
+        description: String::new(),
+        discrepancy: None,
+        convergence: None,
+    };
+    Ok((c, s))
+}
+
+/// Score discrepancy `d` with its normalised `column` added to the base model's problem.
+fn score_discrepancy(
+    cfg: &DiagnoseConfig,
+    base: &Problem,
+    d: Discrepancy,
+    column: Vec<f64>,
+) -> Result<(Candidate, fit::Solution)> {
+    let mut problem = base.clone();
+    problem.columns.push(column);
+    problem.prior.push(f64::INFINITY);
+    problem.bounds.push((f64::NEG_INFINITY, f64::INFINITY));
+    problem.names.push(d.name());
+    let (mut c, s) = score(cfg, &d.name(), &problem, 0, base.z.len())?;
+    let d = Discrepancy {
+        value: s.beta[cfg.parameters.len()],
+        ..d
+    };
+    c.effect_parameters.insert(d.parameter()?, d.value);
+    c.description = d.describe()?;
+    c.discrepancy = Some(d);
+    Ok((c, s))
+}
+
+/// The least-squares problem of one candidate: the base parameters (prior around the declared
+/// values, bounded to their ranges) and, for a magnitude effect, its amplitude (bounded from
+/// off to the top of its range for this model); a switch enters as a fixed offset `shift`.
+fn effect_problem(
+    cfg: &DiagnoseConfig,
+    spec: &ModelEffect,
+    z: &[f64],
+    base_cols: &[Vec<f64>],
+    shift: Option<Vec<f64>>,
+    group: &[usize],
+) -> Result<Problem> {
+    let m0 = &cfg.lab.model;
+    let mut problem = Problem {
+        z: z.to_vec(),
+        columns: base_cols.to_vec(),
+        prior: cfg.parameters.iter().map(|p| p.prior_sd).collect(),
+        bounds: cfg
+            .parameters
+            .iter()
+            .map(|p| -> Result<(f64, f64)> {
+                Ok((
+                    p.range.0 - base_get(m0, &p.name)?,
+                    p.range.1 - base_get(m0, &p.name)?,
+                ))
+            })
+            .collect::<Result<_>>()?,
+        group: group.to_vec(),
+        names: cfg.parameters.iter().map(|p| p.name.clone()).collect(),
+    };
+    match (shift, spec.switch) {
+        (None, _) => {}
+        (Some(shift), true) => problem.z.iter_mut().zip(&shift).for_each(|(a, s)| *a -= s),
+        (Some(shift), false) => {
+            problem.columns.push(shift);
+            problem.prior.push(f64::INFINITY);
+            problem.bounds.push(spec.amplitude_bounds());
+            problem.names.push(format!("{} amplitude", spec.name));
+        }
+    }
+    Ok(problem)
+}
+
+/// RMS of the finite entries.
+fn finite_rms(v: &[f64]) -> f64 {
+    rms(&v
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect::<Vec<_>>())
+}
+
+/// The declared model with a candidate's base parameters and physical effect.
+fn model_of(m0: &LabModel, c: &Candidate) -> Result<LabModel> {
+    let mut m = m0.clone();
+    for (name, v) in &c.base_parameters {
+        m = base_set(&m, name, *v)?;
+    }
+    match c.discrepancy {
+        Some(_) => Ok(m),
+        None => {
+            let v = c.effect_parameters.values().next().copied().unwrap_or(0.0);
+            apply(&m, &c.effect, v)
+        }
+    }
+}
+
+/// Simulated normalised residuals of a candidate: its model, then its discrepancy if any.
+fn candidate_residuals(
+    sim: &Simulator,
+    m0: &LabModel,
+    c: &Candidate,
+    data: &MeasuredData,
+    sigma: &[f64],
+) -> Result<Vec<f64>> {
+    let f = sim.predict_rows(&model_of(m0, c)?, data);
+    Ok(data
+        .rows
+        .iter()
+        .zip(&f)
+        .zip(sigma)
+        .map(|((r, p), s)| {
+            let p = c
+                .discrepancy
+                .as_ref()
+                .map_or(*p, |d| d.apply(&r.observable, *p));
+            (r.value - p) / s
+        })
+        .collect())
+}
+
+/// What a diagnosis reports about the candidate chosen by BIC.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verdict {
+    /// The candidate reported (`none`, index 0, when the chosen one's error does not fall).
+    pub best: usize,
+    /// Why.
+    pub reason: String,
+    /// The chosen candidate when it is not reported.
+    pub rejected: Option<String>,
+    /// The error after stays above `cfg.unexplained_error`.
+    pub unexplained: bool,
+}
+
+/// The verdict on candidate `chosen` whose error goes from `before` to `after` (re-simulated
+/// with `cfg.verify`): reported only if the error falls; the residual left is unexplained
+/// when the reported error stays above `cfg.unexplained_error`.
+pub fn verdict(
+    c: &[Candidate],
+    chosen: usize,
+    before: f64,
+    after: f64,
+    cfg: &DiagnoseConfig,
+) -> Verdict {
+    let mut reason = choice_reason(c, chosen, cfg.bic_margin);
+    let falls = chosen == 0 || after < before;
+    if !falls {
+        let how = if cfg.verify {
+            "re-simulated"
+        } else {
+            "first-order"
+        };
+        reason += &format!(
+            "; but its {how} error does not fall ({before:.3} -> {after:.3}): not reported"
+        );
+    }
+    let reported = if falls { after } else { before };
+    let unexplained = reported > cfg.unexplained_error;
+    if unexplained {
+        reason += &format!(
+            "; the error stays at {reported:.2} (> {}): not explained by any candidate",
+            cfg.unexplained_error
+        );
+    }
+    Verdict {
+        best: if falls { chosen } else { 0 },
+        reason,
+        rejected: (!falls).then(|| c[chosen].effect.clone()),
+        unexplained,
+    }
+}
+
+/// Why candidate `chosen` was chosen (by BIC against `none`).
+fn choice_reason(c: &[Candidate], chosen: usize, margin: f64) -> String {
+    let best = (0..c.len())
+        .min_by(|&a, &b| c[a].bic.total_cmp(&c[b].bic))
+        .unwrap_or(0);
+    let gain = c[0].bic - c[best].bic;
+    match chosen {
+        0 if best == 0 => "no candidate lowers the BIC of `none`".into(),
+        0 => format!(
+            "the best candidate `{}` lowers the BIC by {gain:.2}, within the margin {margin}",
+            c[best].effect
+        ),
+        _ => format!(
+            "`{}` lowers the BIC of `none` by {gain:.2} (margin {margin})",
+            c[chosen].effect
+        ),
+    }
+}
+
+/// The candidates within `margin` BIC units of candidate `best` (which the data cannot tell
+/// from it), lowest BIC first.
+pub fn indistinguishable(c: &[Candidate], best: usize, margin: f64) -> Vec<Alternative> {
+    let mut out: Vec<Alternative> = (0..c.len())
+        .filter(|&k| k != best && c[k].bic <= c[best].bic + margin)
+        .map(|k| Alternative {
+            effect: c[k].effect.clone(),
+            bic: c[k].bic,
+            explained: c[k].explained,
+        })
+        .collect();
+    out.sort_by(|a, b| a.bic.total_cmp(&b.bic));
+    out
 }
 
 /// Fail unless `n` observations can fit `parameters` base parameters and one effect with a
@@ -613,15 +1135,6 @@ pub fn choose(c: &[Candidate], margin: f64) -> usize {
     }
 }
 
-/// Whole numbers for integer parameters.
-fn round_if(spec: &EffectSpec, v: f64) -> f64 {
-    if spec.integer {
-        v.round()
-    } else {
-        v
-    }
-}
-
 /// Normalised residuals (data - simulation)/sigma of `model` (NaN where not simulated).
 pub fn simulated_residuals(
     sim: &Simulator,
@@ -636,4 +1149,139 @@ pub fn simulated_residuals(
         .zip(sigma)
         .map(|((r, p), s)| (r.value - p) / s)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiments::lab::SeedShape;
+
+    /// An 11-sphere chain with seed-steel restitution 0.9.
+    fn user_config() -> DiagnoseConfig {
+        let mut cfg = DiagnoseConfig::default();
+        cfg.lab.model.seed = SeedShape::Chain { spheres: 11 };
+        cfg.lab.model.seed_steel.restitution = 0.9;
+        cfg
+    }
+
+    fn candidate(effect: &str, bic: f64, explained: f64) -> Candidate {
+        Candidate {
+            effect: effect.into(),
+            criterion: bic,
+            bic,
+            aic: bic,
+            chi2: bic,
+            parameters_fitted: 1,
+            explained,
+            error: 0.0,
+            held_out_error: 0.0,
+            effect_parameters: BTreeMap::new(),
+            base_parameters: BTreeMap::new(),
+            description: String::new(),
+            discrepancy: None,
+            convergence: None,
+        }
+    }
+
+    #[test]
+    fn an_effect_whose_error_rises_is_not_reported_and_a_large_residual_is_unexplained() {
+        let c = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 20.0, 0.4),
+        ];
+        let cfg = DiagnoseConfig::default();
+        assert_eq!(choose(&c, cfg.bic_margin), 1);
+        let rose = verdict(&c, 1, 0.96, 1.25, &cfg);
+        assert_eq!((rose.best, rose.rejected.as_deref()), (0, Some("cohesion")));
+        assert!(rose.reason.contains("does not fall (0.960 -> 1.250)") && !rose.unexplained);
+        let fell = verdict(&c, 1, 3.4, 1.1, &cfg);
+        assert_eq!(
+            (fell.best, fell.rejected, fell.unexplained),
+            (1, None, false)
+        );
+        let stays = verdict(&c, 1, 3.6, 3.4, &cfg);
+        assert!(stays.unexplained && stays.reason.contains("not explained by any candidate"));
+        assert_eq!(stays.best, 1);
+    }
+
+    #[test]
+    fn candidates_within_the_margin_are_indistinguishable() {
+        let c = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 20.0, 0.4),
+            candidate("restitution", 21.5, 0.35),
+            candidate("wall_friction", 25.0, 0.2),
+        ];
+        let alt = indistinguishable(&c, choose(&c, 2.0), 2.0);
+        assert_eq!(alt.len(), 1);
+        assert_eq!(
+            (alt[0].effect.as_str(), alt[0].explained),
+            ("restitution", 0.35)
+        );
+        // nothing beats none by the margin: the ones within it of none are listed
+        let weak = [
+            candidate("none", 30.0, 0.0),
+            candidate("cohesion", 29.0, 0.1),
+        ];
+        assert_eq!(choose(&weak, 2.0), 0);
+        assert_eq!(indistinguishable(&weak, 0, 2.0)[0].effect, "cohesion");
+    }
+
+    #[test]
+    fn discrepancies_offset_observables_seen_twice_and_scale_varying_ones() {
+        let row = |obs: &str| Observation {
+            experiment: "drop".into(),
+            conditions: Default::default(),
+            replicate: 1,
+            observable: obs.into(),
+            value: 0.0,
+            unit: "1".into(),
+            uncertainty: None,
+        };
+        let rows = [
+            row("rebound_height_ratio"),
+            row("rolling_angle"),
+            row("rebound_height_ratio"),
+        ];
+        let refs: Vec<&Observation> = rows.iter().collect();
+        let d = discrepancies(&refs, &[0.2, 9.0, 0.4], &[0.01, 0.3, 0.02]);
+        let names: Vec<String> = d.iter().map(|(d, _)| d.name()).collect();
+        assert_eq!(
+            names,
+            ["offset:rebound_height_ratio", "scale:rebound_height_ratio"]
+        );
+        let close = |a: &[f64], b: [f64; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+        assert!(close(&d[0].1, [100.0, 0.0, 50.0]), "{:?}", d[0].1);
+        assert!(close(&d[1].1, [20.0, 0.0, 20.0]), "{:?}", d[1].1);
+        let same = discrepancies(&refs, &[0.2, 9.0, 0.2], &[0.01, 0.3, 0.02]);
+        assert_eq!(same.len(), 1, "equal predictions: an offset only");
+    }
+
+    #[test]
+    fn library_effects_that_do_not_apply_are_left_out_with_a_warning() {
+        let (kept, warnings) = user_config().candidate_effects().unwrap();
+        let names: Vec<&str> = kept.iter().map(|e| e.name).collect();
+        assert!(!names.contains(&"restitution") && names.contains(&"sphere_count"));
+        assert_eq!(names.len(), EFFECTS.len() - 2);
+        assert!(warnings.len() == 1 && warnings[0].contains("`restitution`"));
+    }
+
+    #[test]
+    fn a_named_effect_that_does_not_apply_is_an_error_before_any_simulation() {
+        let cfg = DiagnoseConfig {
+            effects: vec!["restitution".into()],
+            ..user_config()
+        };
+        let sim = Simulator::new(cfg.lab.clone());
+        let data = MeasuredData {
+            condition_names: vec![],
+            rows: vec![],
+        };
+        let e = diagnose(&cfg, &sim, &data).unwrap_err().to_string();
+        assert!(
+            e.contains("`restitution`") && e.contains("amplitude bounds"),
+            "{e}"
+        );
+        assert_eq!(sim.simulations.load(std::sync::atomic::Ordering::SeqCst), 0);
+    }
 }

@@ -1,0 +1,281 @@
+//! Converged magnitudes: Gauss–Newton on re-simulated responses.
+//!
+//! The first-order fit of a candidate (base parameters and the effect's amplitude, or a
+//! discrepancy) linearises every response around the declared model. Far from it the
+//! linearisation is biased (a sphere count found short, a small cohesion too large). Here the
+//! fit is iterated: at the current estimate θ the data's runs are simulated (common random
+//! numbers: the lab's one random seed), the sensitivities are taken by finite differences
+//! around θ, and the weighted least-squares step (with the base parameters' Gaussian prior
+//! around the declared values, and their bounds) is applied, until the step changes the
+//! predictions by less than half a standard deviation of the data (the replicate noise) or
+//! `MAX_ITERATIONS` is reached. The intervals come from the Gauss–Newton covariance
+//! (JᵀJ + prior)⁻¹, inflated by χ²/(n − k) when that exceeds one.
+
+use std::collections::BTreeMap;
+
+use nalgebra::DMatrix;
+
+use super::effects::{apply, ModelEffect};
+use super::fit::{rms, Problem};
+use super::{base_get, base_set, DiagnoseConfig, Discrepancy, MeasuredData, Simulator};
+use crate::error::{Error, Result};
+use crate::experiments::lab::LabModel;
+
+/// Gauss–Newton iterations at most (each simulates the data's runs at k + 1 models).
+pub const MAX_ITERATIONS: usize = 4;
+
+/// Stop when the step moves the normalised predictions by less than this RMS.
+pub const STEP_TOLERANCE: f64 = 0.5;
+
+/// What a candidate adds to the base parameters.
+#[derive(Clone, Debug)]
+pub enum Extra {
+    /// Nothing (`none`).
+    Nothing,
+    /// A physical effect with a continuous magnitude (its amplitude is fitted).
+    Effect(ModelEffect),
+    /// A set-up/measurement discrepancy (its offset or scale is fitted).
+    Discrepancy(Discrepancy),
+}
+
+/// A converged fit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Converged {
+    /// Base parameters (absolute values).
+    pub base: BTreeMap<String, f64>,
+    /// The extra parameter: the effect's parameter value or the discrepancy's value.
+    pub extra: Option<f64>,
+    /// 95 % intervals of the base parameters and of the extra parameter (key `extra`).
+    pub intervals: BTreeMap<String, (f64, f64)>,
+    /// Sum of squared normalised residuals of the simulated responses at the estimate.
+    pub chi2: f64,
+    /// Normalised residuals of the usable rows at the estimate.
+    pub residuals: Vec<f64>,
+    /// Iterations taken.
+    pub iterations: usize,
+    /// Whether the last step was below `STEP_TOLERANCE`.
+    pub converged: bool,
+}
+
+/// The fit's unknowns: deviations of the base parameters from the declared values, then the
+/// extra (amplitude or discrepancy value), if any.
+struct Estimate<'a> {
+    cfg: &'a DiagnoseConfig,
+    extra: &'a Extra,
+    theta: Vec<f64>,
+}
+
+impl Estimate<'_> {
+    /// The lab model at θ (a discrepancy leaves the model alone).
+    fn model(&self, theta: &[f64]) -> Result<LabModel> {
+        let m0 = &self.cfg.lab.model;
+        let mut m = m0.clone();
+        for (p, d) in self.cfg.parameters.iter().zip(theta) {
+            m = base_set(&m, &p.name, base_get(m0, &p.name)? + d)?;
+        }
+        match self.extra {
+            Extra::Effect(e) => apply(&m, e.name, e.value_at(theta[theta.len() - 1])),
+            _ => Ok(m),
+        }
+    }
+
+    /// Predictions of the rows at θ.
+    fn predict(&self, sim: &Simulator, data: &MeasuredData, theta: &[f64]) -> Result<Vec<f64>> {
+        let f = sim.predict_rows(&self.model(theta)?, data);
+        Ok(match self.extra {
+            Extra::Discrepancy(d) => {
+                let d = Discrepancy {
+                    value: theta[theta.len() - 1],
+                    ..d.clone()
+                };
+                data.rows
+                    .iter()
+                    .zip(f)
+                    .map(|(r, p)| d.apply(&r.observable, p))
+                    .collect()
+            }
+            _ => f,
+        })
+    }
+
+    /// Finite-difference step and bounds of unknown j at θ.
+    fn step_and_bounds(&self, j: usize, theta: &[f64]) -> Result<(f64, (f64, f64))> {
+        let m0 = &self.cfg.lab.model;
+        if let Some(p) = self.cfg.parameters.get(j) {
+            let v = base_get(m0, &p.name)?;
+            return Ok((p.step, (p.range.0 - v, p.range.1 - v)));
+        }
+        Ok(match self.extra {
+            Extra::Effect(e) => (0.25, e.amplitude_bounds()),
+            Extra::Discrepancy(_) => (theta[j].abs().max(1e-3) * 0.1, (f64::MIN, f64::MAX)),
+            Extra::Nothing => unreachable!("no extra unknown"),
+        })
+    }
+}
+
+/// Iterate the fit of `extra` with the base parameters from the first-order estimate `start`
+/// (deviations of the base parameters, then the extra unknown) on the `usable` rows of `data`.
+pub fn converge(
+    cfg: &DiagnoseConfig,
+    sim: &Simulator,
+    data: &MeasuredData,
+    sigma: &[f64],
+    usable: &[usize],
+    extra: &Extra,
+    start: Vec<f64>,
+) -> Result<Converged> {
+    let mut est = Estimate {
+        cfg,
+        extra,
+        theta: start,
+    };
+    let k = est.theta.len();
+    let normalised = |f: &[f64]| -> Vec<f64> { usable.iter().map(|&i| f[i] / sigma[i]).collect() };
+    let z_of = |f: &[f64]| -> Vec<f64> {
+        usable
+            .iter()
+            .map(|&i| (data.rows[i].value - f[i]) / sigma[i])
+            .collect()
+    };
+    let mut converged = false;
+    let mut iterations = 0;
+    let mut last: Option<(Vec<f64>, Vec<Vec<f64>>)> = None;
+    while iterations < MAX_ITERATIONS {
+        let f = est.predict(sim, data, &est.theta)?;
+        let mut columns = vec![];
+        let mut centre = vec![];
+        let mut bounds = vec![];
+        let mut prior = vec![];
+        for j in 0..k {
+            let (h, (lo, hi)) = est.step_and_bounds(j, &est.theta)?;
+            let mut t = est.theta.clone();
+            let h = if t[j] + h > hi { -h } else { h };
+            t[j] += h;
+            let g = est.predict(sim, data, &t)?;
+            let col: Vec<f64> = normalised(&g)
+                .iter()
+                .zip(normalised(&f))
+                .map(|(a, b)| (a - b) / h)
+                .collect();
+            columns.push(col);
+            let (c, sd) = match cfg.parameters.get(j) {
+                Some(p) => (-est.theta[j], p.prior_sd),
+                None => (0.0, f64::INFINITY),
+            };
+            centre.push(c);
+            prior.push(sd);
+            bounds.push((lo - est.theta[j] - c, hi - est.theta[j] - c));
+        }
+        let z = z_of(&f);
+        if z.iter()
+            .chain(columns.iter().flatten())
+            .any(|v| !v.is_finite())
+        {
+            return Err(Error::invalid(
+                "a simulated response of the Gauss-Newton step is not finite".to_string(),
+            ));
+        }
+        // the prior is centred on the declared values: solve for the step minus `centre`
+        let shifted: Vec<f64> = (0..z.len())
+            .map(|i| z[i] - (0..k).map(|j| centre[j] * columns[j][i]).sum::<f64>())
+            .collect();
+        let problem = Problem {
+            z: shifted,
+            columns: columns.clone(),
+            prior,
+            bounds,
+            group: vec![0; z.len()],
+            names: (0..k).map(|j| format!("unknown {j}")).collect(),
+        };
+        let beta = problem.solve_rows(&vec![true; z.len()])?;
+        let delta: Vec<f64> = beta.iter().zip(&centre).map(|(b, c)| b + c).collect();
+        let moved: Vec<f64> = (0..z.len())
+            .map(|i| (0..k).map(|j| delta[j] * columns[j][i]).sum())
+            .collect();
+        iterations += 1;
+        if rms(&moved) < STEP_TOLERANCE {
+            converged = true;
+            last = Some((z, columns));
+            break;
+        }
+        for (t, d) in est.theta.iter_mut().zip(&delta) {
+            *t += d;
+        }
+    }
+    let (z, columns) = match last {
+        Some(l) => l,
+        None => (z_of(&est.predict(sim, data, &est.theta)?), vec![]),
+    };
+    let chi2: f64 = z.iter().map(|r| r * r).sum();
+    let intervals = intervals(cfg, &est, &columns, chi2, z.len())?;
+    let mut base = BTreeMap::new();
+    for (p, d) in cfg.parameters.iter().zip(&est.theta) {
+        base.insert(p.name.clone(), base_get(&cfg.lab.model, &p.name)? + d);
+    }
+    let extra_value = match extra {
+        Extra::Effect(e) => Some(e.value_at(est.theta[k - 1])),
+        Extra::Discrepancy(_) => Some(est.theta[k - 1]),
+        Extra::Nothing => None,
+    };
+    Ok(Converged {
+        base,
+        extra: extra_value,
+        intervals,
+        chi2,
+        residuals: z,
+        iterations,
+        converged,
+    })
+}
+
+/// 95 % intervals from the Gauss–Newton covariance (empty when the iteration did not
+/// converge: the last sensitivities are not those of the estimate).
+fn intervals(
+    cfg: &DiagnoseConfig,
+    est: &Estimate,
+    columns: &[Vec<f64>],
+    chi2: f64,
+    n: usize,
+) -> Result<BTreeMap<String, (f64, f64)>> {
+    let k = est.theta.len();
+    let mut out = BTreeMap::new();
+    if columns.len() != k || k == 0 {
+        return Ok(out);
+    }
+    let mut a: DMatrix<f64> = DMatrix::from_fn(k, k, |r, c| {
+        columns[r].iter().zip(&columns[c]).map(|(x, y)| x * y).sum()
+    });
+    for (j, p) in cfg.parameters.iter().enumerate() {
+        a[(j, j)] += 1.0 / (p.prior_sd * p.prior_sd);
+    }
+    let Some(cov) = a.try_inverse() else {
+        return Ok(out);
+    };
+    let inflate = match n > k {
+        true => (chi2 / (n - k) as f64).max(1.0),
+        false => 1.0,
+    };
+    let half = |j: usize| 1.96 * (cov[(j, j)] * inflate).max(0.0).sqrt();
+    for (j, p) in cfg.parameters.iter().enumerate() {
+        let v = base_get(&cfg.lab.model, &p.name)? + est.theta[j];
+        out.insert(p.name.clone(), (v - half(j), v + half(j)));
+    }
+    let j = k - 1;
+    match est.extra {
+        Extra::Effect(e) => {
+            let (lo, hi) = (
+                e.value_at(est.theta[j] - half(j)),
+                e.value_at(est.theta[j] + half(j)),
+            );
+            out.insert("extra".into(), (lo.min(hi), lo.max(hi)));
+        }
+        Extra::Discrepancy(_) => {
+            out.insert(
+                "extra".into(),
+                (est.theta[j] - half(j), est.theta[j] + half(j)),
+            );
+        }
+        Extra::Nothing => {}
+    }
+    Ok(out)
+}
