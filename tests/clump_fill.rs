@@ -1,5 +1,7 @@
 //! Filling: exact counts, fidelity improving with count, determinism, shipped peanut models.
 
+mod common;
+
 use clumpdem::clump::peanut::{build_peanut, report_meta, shipped_peanut_csv, PAPER_COUNTS};
 use clumpdem::clump::{build_clump, io::model_to_csv, peanut_model, BuildOptions, FillOptions};
 use clumpdem::clump::{ClumpReport, MassSpec};
@@ -63,11 +65,69 @@ fn same_input_gives_the_same_bytes_and_the_shipped_368_is_current() {
         model_to_csv(&b.model, &report_meta(&b.report)),
     );
     assert_eq!(ta, tb);
+    // regression: the shipped file is what the builder makes now (its geometry is checked
+    // independently in `shipped_peanut_models_against_monte_carlo_and_table_1`)
     assert_eq!(
         ta,
         shipped_peanut_csv(368).unwrap(),
         "rerun the peanut_clumps example"
     );
+}
+
+/// Each shipped peanut model against a Monte Carlo integration of the union of its spheres
+/// done here (ChaCha8 points in the bounding box): the recorded mass is Table 1's density
+/// times the union volume (within 4 standard errors of the estimate), the centre of mass is
+/// at the origin (4 standard errors), the principal moments match the sampled union's (1.5 %:
+/// about 5 times the sampling error of a second moment with 2e5 points inside); and the
+/// clump's extents are Table 1's L x B x W, from inside: no more than the printed size (the
+/// shell spheres are tangent to the shape from inside, 1 um) and within 0.6 mm of it
+/// (a shell sphere's radius is about 1 mm for the coarsest model).
+#[test]
+fn shipped_peanut_models_against_monte_carlo_and_table_1() {
+    use clumpdem::clump::peanut::{PAPER_DENSITY, PAPER_DIMS_MM};
+    for (k, n) in PAPER_COUNTS.into_iter().enumerate() {
+        let m = peanut_model(n).unwrap();
+        let mc = common::union_monte_carlo(&m.spheres, 400_000, 11 + k as u64);
+        let mass = PAPER_DENSITY * mc.volume;
+        let se = PAPER_DENSITY * mc.volume_se;
+        assert!(
+            (m.mass - mass).abs() < 4.0 * se,
+            "{n}: {} vs {mass} +- {se}",
+            m.mass
+        );
+        let hits = mc.volume / (mc.box_size.iter().product::<f64>()) * 400_000.0;
+        for a in 0..3 {
+            let sd = (mc.second[a][a] / mc.volume / hits).sqrt();
+            assert!(
+                mc.centroid[a].abs() < 4.0 * sd,
+                "{n}: centroid {:?}",
+                mc.centroid
+            );
+        }
+        let i = common::union_mc_inertia(&mc, PAPER_DENSITY);
+        for a in 0..3 {
+            let rel = m.principal_inertia[a] / i[a] - 1.0;
+            assert!(rel.abs() < 0.015, "{n}: axis {a} {:.3} %", 100.0 * rel);
+        }
+        for a in 0..3 {
+            let hi = m
+                .spheres
+                .iter()
+                .map(|s| s.center[a] + s.radius)
+                .fold(f64::MIN, f64::max);
+            let lo = m
+                .spheres
+                .iter()
+                .map(|s| s.center[a] - s.radius)
+                .fold(f64::MAX, f64::min);
+            let size_mm = 1e3 * (hi - lo);
+            assert!(
+                size_mm <= PAPER_DIMS_MM[a] + 1e-3 && size_mm > PAPER_DIMS_MM[a] - 0.6,
+                "{n}: axis {a} {size_mm} mm vs {} mm",
+                PAPER_DIMS_MM[a]
+            );
+        }
+    }
 }
 
 #[test]
