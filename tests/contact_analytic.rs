@@ -2,7 +2,9 @@
 //! the linear cohesion force through a world, the elastic-plastic rolling law against the
 //! closed form of Ai et al. (2011), and oblique impacts in the sticking (Mindlin) regime below
 //! gross sliding against the model's equations integrated finely and against the conservation
-//! of angular momentum about the contact point.
+//! of angular momentum about the contact point; the direction of the constant-directional
+//! rolling torque (own spin or relative spin) and the deceleration it gives a ball rolling or
+//! spinning on a plate.
 
 use clumpdem::clump::ClumpModel;
 use clumpdem::contact::law::{
@@ -319,6 +321,189 @@ fn oblique_sticking_regime_matches_the_mindlin_equations() {
                 et - sliding > 0.1,
                 "theta {theta}: {et} as if sliding ({sliding})"
             );
+        }
+    }
+}
+
+/// Eq 10's direction at one contact, against the formula -mu_r R* F_n w/|w| (1e-12: the same
+/// closed form): with `OwnSpin` each body's torque opposes its own spin, with `Relative` it
+/// opposes w_a - w_b, equal and opposite. Two co-rotating seeds (no relative rolling) feel it
+/// only under `OwnSpin`; counter-rotating seeds feel the same torques under both; a seed
+/// spinning on a fixed plate (about any axis, here tilted off the normal) feels -mu_r R F_n w/|w|
+/// under both, and the fixed plate no holding budget.
+#[test]
+fn rolling_torque_opposes_own_spin_or_relative_spin() {
+    let (r, delta, mu_r) = (2.0e-3, 1.0e-5, 0.3);
+    let peanut = Material::peanut();
+    let steel = Material::steel();
+    let it = |b: &str| Interaction {
+        a: "peanut".into(),
+        b: b.into(),
+        restitution: 0.5,
+        static_friction: 0.5,
+        rolling_friction: mu_r,
+        cohesion: 0.0,
+    };
+    let seed_seed = PairCoefficients::new(&peanut, &peanut, &it("peanut"), AttractiveForce::Clamp);
+    let seed_plate = PairCoefficients::new(&peanut, &steel, &it("steel"), AttractiveForce::Clamp);
+    let ball = ClumpModel::single_sphere(r, peanut.density);
+    let (m, i0) = (ball.mass, ball.principal_inertia[0]);
+    let n = Vec3::x();
+    let input = |w_a: Vec3, w_b: Vec3, wall: bool| ContactInput {
+        n,
+        delta,
+        r_eff: if wall { r } else { 0.5 * r },
+        m_eff: if wall { m } else { 0.5 * m },
+        v_rel: Vec3::zeros(),
+        w_a,
+        w_b,
+        arm_a: -n * (r - 0.5 * delta),
+        arm_b: if wall {
+            Vec3::zeros()
+        } else {
+            n * (r - 0.5 * delta)
+        },
+        inertia_a: i0,
+        inertia_b: if wall { f64::INFINITY } else { i0 },
+        mass_a: m,
+        mass_b: if wall { f64::INFINITY } else { m },
+        dt: 1e-6,
+    };
+    let run = |direction: SpinDirection, c: &ContactInput, p: &PairCoefficients| {
+        let rolling = RollingOptions {
+            model: RollingModel::ConstantTorque,
+            lever: LeverArm::SphereRadius,
+            direction,
+            viscous_ratio: 0.3,
+        };
+        let (mut shear, mut roll) = (Vec3::zeros(), Vec3::zeros());
+        contact_force(p, &rolling, c, &mut shear, &mut roll)
+    };
+    let close = |a: Vec3, b: Vec3, scale: f64| (a - b).norm() <= 1e-12 * scale;
+    // two seeds: R* = r/2
+    let limit = mu_r * 0.5 * r * hertz(youngs_eff(&peanut, &peanut), 0.5 * r, delta);
+    let spin = Vec3::new(0.0, 5.0, 0.0);
+    let co = input(spin, spin, false);
+    let own = run(SpinDirection::OwnSpin, &co, &seed_seed);
+    let want = -spin.normalize() * limit;
+    assert!(
+        close(own.rolling_a, want, limit) && close(own.rolling_b, want, limit),
+        "{own:?}"
+    );
+    let relative = run(SpinDirection::Relative, &co, &seed_seed);
+    assert_eq!(
+        (relative.rolling_a, relative.rolling_b),
+        (Vec3::zeros(), Vec3::zeros())
+    );
+    let counter = input(spin, -spin, false);
+    for d in [SpinDirection::OwnSpin, SpinDirection::Relative] {
+        let o = run(d, &counter, &seed_seed);
+        assert!(
+            close(o.rolling_a, want, limit) && close(o.rolling_b, -want, limit),
+            "{d:?}: {o:?}"
+        );
+    }
+    // a seed on a plate: R* = r
+    let limit = mu_r * r * hertz(youngs_eff(&peanut, &steel), r, delta);
+    let tilted = Vec3::new(2.0, -1.0, 2.0);
+    for d in [SpinDirection::OwnSpin, SpinDirection::Relative] {
+        let o = run(d, &input(tilted, Vec3::zeros(), true), &seed_plate);
+        assert!(
+            close(o.rolling_a, -tilted / 3.0 * limit, limit),
+            "{d:?}: {o:?}"
+        );
+        assert_eq!(o.rolling_limit_b, 0.0, "{d:?}: the plate holds nothing");
+    }
+}
+
+/// A steel ball (5 mm radius, stiff enough that its overlap under its own weight, about 2e-8 m,
+/// does not shift the lever arms) released rolling without slip at 0.2 m/s on a steel plate
+/// with the constant-directional torque mu_r R F_n (mu_r 0.2): the torque and the friction
+/// force that keeps it rolling give dv/dt = -mu_r R m g R / (I + m R^2) = -(5/7) mu_r g for a
+/// solid sphere (I = 2/5 m R^2). Measured between 10 and 60 ms (after the normal contact has
+/// settled), with each direction rule (on a fixed plate both see the ball's own spin): 0.1 %
+/// (they agree to about 1e-4; the margin is for the tangential spring's small oscillation
+/// riding on the velocity). The same ball spinning about the plate normal (a drilling spin,
+/// no rolling and no slip) loses spin at dw/dt = -mu_r R m g / I = -(5/2) mu_r g / R, also
+/// to 0.1 %.
+#[test]
+fn ball_on_a_steel_plate_decelerates_at_five_sevenths_mu_r_g() {
+    let (r, mu_r, v0) = (5.0e-3, 0.2, 0.2);
+    let g = 9.81;
+    for direction in [SpinDirection::OwnSpin, SpinDirection::Relative] {
+        for drilling in [false, true] {
+            let options = ContactOptions {
+                rolling: RollingOptions {
+                    model: RollingModel::ConstantTorque,
+                    lever: LeverArm::SphereRadius,
+                    direction,
+                    viscous_ratio: 0.3,
+                },
+                ..ContactOptions::default()
+            };
+            let mut w = World::new(1e-6, 1e-4, options).unwrap();
+            let steel = Material::steel();
+            w.add_material(steel.clone()).unwrap();
+            w.set_interaction(Interaction {
+                a: "steel".into(),
+                b: "steel".into(),
+                restitution: 0.5,
+                static_friction: 0.5,
+                rolling_friction: mu_r,
+                cohesion: 0.0,
+            })
+            .unwrap();
+            w.add_wall(
+                "plate",
+                WallShape::Plane {
+                    point: Vec3::zeros(),
+                    normal: Vec3::z(),
+                    half_extents: None,
+                },
+                "steel",
+                Motion::fixed(),
+            )
+            .unwrap();
+            let ball = ClumpModel::single_sphere(r, steel.density);
+            // the static Hertz overlap under the ball's weight, so it starts at rest normally
+            let f = ball.mass * g;
+            let delta = (3.0 * f / (4.0 * youngs_eff(&steel, &steel) * r.sqrt())).powf(2.0 / 3.0);
+            let t = w.add_seed_type("ball", ball, "steel").unwrap();
+            let (vel, omega) = if drilling {
+                (Vec3::zeros(), Vec3::new(0.0, 0.0, 80.0))
+            } else {
+                (
+                    Vec3::new(v0, 0.0, 0.0),
+                    Vec3::new(0.0, v0 / (r - delta), 0.0),
+                )
+            };
+            let id = w
+                .add_seed(
+                    t,
+                    Vec3::new(0.0, 0.0, r - delta),
+                    UnitQuaternion::identity(),
+                    vel,
+                    omega,
+                )
+                .unwrap();
+            let mut read = |until: f64| {
+                while w.time < until - 0.5 * w.dt {
+                    clumpdem::sim::step(&mut w, &mut []).unwrap();
+                }
+                (w.bodies.vel[id].x, w.bodies.omega[id].z)
+            };
+            let (t1, t2) = (0.01, 0.06);
+            let (a, b) = (read(t1), read(t2));
+            let label = format!("{direction:?}, drilling {drilling}");
+            if drilling {
+                let rate = (a.1 - b.1) / (t2 - t1);
+                let want = 2.5 * mu_r * g / r;
+                assert!(rel(rate, want) < 1e-3, "{label}: {rate} vs {want} rad/s2");
+            } else {
+                let rate = (a.0 - b.0) / (t2 - t1);
+                let want = 5.0 / 7.0 * mu_r * g;
+                assert!(rel(rate, want) < 1e-3, "{label}: {rate} vs {want} m/s2");
+            }
         }
     }
 }
