@@ -1,5 +1,5 @@
 //! The virtual lab on cheap sizes: the single-body tests obey their physics, configs
-//! validate, unknown conditions are errors.
+//! validate, unknown conditions are errors; the drum's bed turns with its wall.
 
 use clumpdem::experiments::lab::{Conditions, LabConfig};
 
@@ -134,4 +134,32 @@ fn unknown_names_are_errors() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("drop.drop_height_m"), "{e}");
+}
+
+/// The rotating drum (40 chain seeds, 80 mm drum): until the bed first avalanches it rests on
+/// the turning wall and turns with it as a rigid body, so the inclination of its major axis
+/// grows at the drum's rate. At 1 rad/s the bed angle sampled 0.05 s and 0.25 s after the drum
+/// starts differs by 0.2 rad = 11.46 deg (2 %: the bed is not perfectly rigid while it beds
+/// in; it follows to about 0.5 %). Both samples lie below 25 deg, short of the first avalanche.
+#[test]
+fn drum_bed_turns_with_the_wall_before_it_flows() {
+    use clumpdem::experiments::lab::drum::DrumConfig;
+    let model = clumpdem::experiments::lab::LabModel::cheap();
+    let angle_after = |s: f64| {
+        let cfg = DrumConfig {
+            rotation_speed_rad_s: 1.0,
+            spin_up_time: s,
+            measure_time: 0.005,
+            sample_interval: 0.005,
+            ..DrumConfig::cheap()
+        };
+        cfg.run(&Conditions::new(), &model).unwrap()["drum_dynamic_angle"]
+    };
+    let (a, b) = (angle_after(0.05), angle_after(0.25));
+    let turned = (b - a).to_radians();
+    assert!(
+        (turned / 0.2 - 1.0).abs() < 0.02,
+        "{a} -> {b} deg: {turned} rad"
+    );
+    assert!(a > 0.0 && b < 25.0, "{a} -> {b} deg");
 }
