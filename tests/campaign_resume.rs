@@ -1,7 +1,9 @@
 //! Campaign folders through the binary, on a tiny study (80 seeds of the cheap chain clump in
 //! the small cylinder, a few seconds a run): a `clumpdem sphere-study` killed with SIGKILL once a run is saved and
 //! started again finishes with every run exactly once and the rows of an uninterrupted study
-//! in another folder; two processes started together on one folder share its runs.
+//! in another folder; two processes started together on one folder share its runs. The
+//! calibration chain (`clumpdem calibrate --demo`) killed the same way resumes to the result
+//! of an uninterrupted calibration.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -218,5 +220,133 @@ fn two_studies_on_one_folder_share_the_runs() {
         let table = String::from_utf8_lossy(&out.stdout);
         assert_eq!(table.lines().filter(|l| l.starts_with('|')).count(), 2 + 2);
     }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// The stage files of a calibration, in the order the chain runs them.
+const STAGES: [&str; 4] = [
+    "plackett_burman",
+    "steepest_ascent",
+    "box_behnken",
+    "verification",
+];
+
+/// Runs of the demo chain: 12 x 3 screening, 4 x 3 ascent, 17 x 3 Box-Behnken, 6 verification.
+const CALIBRATION_RUNS: usize = 36 + 12 + 51 + 6;
+
+/// `clumpdem calibrate --demo` into `out`: the whole chain (screening, steepest ascent,
+/// Box-Behnken, optimum, verification) with the analytic stand-in for the simulation, its runs
+/// saved through the same per-stage campaign files as a simulated calibration.
+fn calibrate_demo(out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_clumpdem"));
+    c.args(["calibrate", "--demo", "--quiet", "--threads", "1", "--out"])
+        .arg(out)
+        .env("RAYON_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// The rows of one stage file keyed by (run, replicate), without `wall_time_s`; panics when
+/// a pair appears twice. An absent file has no rows.
+fn stage_rows(out: &Path, stage: &str) -> BTreeMap<(u32, u32), Vec<String>> {
+    let Ok(text) = std::fs::read_to_string(out.join(format!("{stage}.csv"))) else {
+        return BTreeMap::new();
+    };
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(head[..3], ["run", "replicate", "seed"], "{stage}");
+    let mut rows = BTreeMap::new();
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), head.len(), "{stage}: {line}");
+        let key = (cells[0].parse().unwrap(), cells[1].parse().unwrap());
+        let kept = cells
+            .iter()
+            .zip(&head)
+            .filter(|(_, h)| **h != "wall_time_s")
+            .map(|(c, _)| c.to_string())
+            .collect();
+        assert!(
+            rows.insert(key, kept).is_none(),
+            "{stage}: run {key:?} twice"
+        );
+    }
+    rows
+}
+
+/// Saved runs of all stages so far (complete lines after each header).
+fn calibration_saved(out: &Path) -> usize {
+    STAGES
+        .iter()
+        .map(|s| {
+            std::fs::read_to_string(out.join(format!("{s}.csv")))
+                .map(|t| {
+                    t.split_inclusive('\n')
+                        .filter(|l| l.ends_with('\n'))
+                        .count()
+                })
+                .unwrap_or(0)
+                .saturating_sub(1)
+        })
+        .sum()
+}
+
+/// calibration.json without its two timing fields (`run_time_s`, `wall_time_s`).
+fn calibration_json(out: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("calibration.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let o = v.as_object_mut().unwrap();
+    for k in ["run_time_s", "wall_time_s"] {
+        assert!(o.remove(k).is_some(), "{k}");
+    }
+    v
+}
+
+/// The calibration chain killed with SIGKILL in its screening stage (after 5 of its runs are
+/// saved; the runs take milliseconds each, so the poll catches it there) and started again
+/// with the same command: every stage file holds every run exactly once and the rows of an
+/// uninterrupted calibration in another folder, and calibration.json (optimum, intervals,
+/// verification) is the same but for its timings. The chain runs on `--demo`, the analytic
+/// stand-in: a simulated calibration on its smallest size (`--quick`) takes many minutes, and
+/// the demo writes its runs through the same campaign files and resume logic.
+#[test]
+fn killed_calibration_resumes_to_the_uninterrupted_result() {
+    let base = folder("calibrate");
+    let (whole, killed) = (base.join("whole"), base.join("killed"));
+    let reference = calibrate_demo(&whole).spawn().unwrap();
+    let mut victim = calibrate_demo(&killed).spawn().unwrap();
+    while calibration_saved(&killed) < 5 {
+        if let Some(status) = victim.try_wait().unwrap() {
+            panic!("the calibration ended ({status}) before it could be killed");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    victim.kill().unwrap(); // SIGKILL
+    victim.wait().unwrap();
+    let before = calibration_saved(&killed);
+    assert!(
+        before < CALIBRATION_RUNS && !killed.join("calibration.json").exists(),
+        "the calibration finished its runs before the kill ({before} saved)"
+    );
+    finish(
+        calibrate_demo(&killed).spawn().unwrap(),
+        "resumed calibration",
+    );
+    finish(reference, "uninterrupted calibration");
+    let mut total = 0;
+    for stage in STAGES {
+        let (got, want) = (stage_rows(&killed, stage), stage_rows(&whole, stage));
+        assert!(!want.is_empty(), "{stage}");
+        assert_eq!(
+            got, want,
+            "{stage}: {before} runs were saved before the kill"
+        );
+        total += got.len();
+    }
+    assert_eq!(total, CALIBRATION_RUNS);
+    assert_eq!(calibration_json(&killed), calibration_json(&whole));
+    assert_eq!(calibration_json(&whole)["runs"], CALIBRATION_RUNS);
     let _ = std::fs::remove_dir_all(&base);
 }
