@@ -204,7 +204,9 @@ fn surface(name: &str) -> SurfaceFit {
     }
 }
 
-/// Table 4 as printed: least-squares effects (mean at +1 minus mean at -1), exact.
+/// Table 4 as printed: least-squares effects (mean at +1 minus mean at -1) against the
+/// hand-worked values, exact; the total sum of squares, the effects and each factor's t-test p
+/// (3 error d.o.f.) against the computation here from the table (1e-9); Table 5's ranks.
 #[test]
 fn table4_least_squares_effects_and_ranks() {
     let f = screening("table4_pb_runs.csv");
@@ -328,7 +330,9 @@ fn round_half_even(x: f64, d: i32) -> f64 {
     r / 10f64.powi(d)
 }
 
-/// The corrected Table 7 gives Eq 11 and every figure of Table 8 to the printed digit.
+/// The corrected Table 7 gives Eq 11 and every figure of Table 8 to the printed digit, R^2
+/// and CV as printed in the text; adjusted and predicted R^2 and adequate precision, which
+/// the paper does not print, against their definitions computed here (1e-9).
 #[test]
 fn table7_corrected_reproduces_eq11_and_table8() {
     let f = surface("table7_bbd_runs_corrected.csv");
