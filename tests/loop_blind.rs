@@ -1,12 +1,17 @@
 //! Blind test on the cheap plan: synthetic data with each hidden effect of the library, and
-//! with none, diagnosed: the right one is named and the error falls. The shared
-//! simulations (declared model, parameter steps, effects at their reference) run once for
-//! all tests of this file (one cached simulator).
+//! with none, diagnosed: the right one is named, and the calibrated models before and after
+//! are simulated again (`verify`), so "the error falls" is measured on the re-simulated
+//! models, not on the linear fits that chose the effect. The shared simulations (declared
+//! model, parameter steps, effects at their reference) run once for all tests of this file
+//! (one cached simulator).
 
 use std::sync::OnceLock;
 
+use clumpdem::study::closed_loop::effects::apply;
 use clumpdem::study::closed_loop::synth::{plan, synth, SynthConfig};
-use clumpdem::study::closed_loop::{diagnose, warm, DiagnoseConfig, Diagnosis, Simulator};
+use clumpdem::study::closed_loop::{
+    base_set, diagnose, sigmas, simulated_residuals, warm, DiagnoseConfig, Diagnosis, Simulator,
+};
 
 fn shared() -> &'static (DiagnoseConfig, Simulator) {
     static S: OnceLock<(DiagnoseConfig, Simulator)> = OnceLock::new();
@@ -51,12 +56,16 @@ fn blind(effect: &str, seed: u64, verify: bool) -> Diagnosis {
     d
 }
 
-fn named_and_error_falls(effect: &str, seed: u64, verify: bool) {
-    let d = blind(effect, seed, verify);
+/// The hidden effect is named, and the RMS normalised residual of the re-simulated model
+/// with it is below that of the re-simulated base model re-calibrated without it.
+fn named_and_simulated_error_falls(effect: &str, seed: u64) {
+    let d = blind(effect, seed, true);
+    assert!(d.verified);
     assert_eq!(d.effect, effect, "candidates {:#?}", d.candidates);
+    assert!(d.failures.is_empty(), "{:?}", d.failures);
     assert!(
         d.error_after < d.error_before,
-        "{} -> {}",
+        "re-simulated: {} -> {}",
         d.error_before,
         d.error_after
     );
@@ -65,49 +74,62 @@ fn named_and_error_falls(effect: &str, seed: u64, verify: bool) {
 /// Hidden cohesion is found; the re-simulated error falls.
 #[test]
 fn finds_cohesion() {
-    named_and_error_falls("cohesion", 1, true);
+    named_and_simulated_error_falls("cohesion", 1);
 }
 
-/// Hidden seed-steel restitution is found.
+/// Hidden seed-steel restitution is found; the re-simulated error falls.
 #[test]
 fn finds_restitution() {
-    named_and_error_falls("restitution", 2, false);
+    named_and_simulated_error_falls("restitution", 2);
 }
 
-/// A smoother clump (more spheres) is found.
+/// A smoother clump (more spheres) is found; the re-simulated error falls.
 #[test]
 fn finds_sphere_count() {
-    named_and_error_falls("sphere_count", 3, false);
+    named_and_simulated_error_falls("sphere_count", 3);
 }
 
-/// A spread of seed sizes is found (the caliper sample).
+/// A spread of seed sizes is found (the caliper sample); the re-simulated error falls.
 #[test]
 fn finds_size_distribution() {
-    named_and_error_falls("size_distribution", 5, false);
+    named_and_simulated_error_falls("size_distribution", 5);
 }
 
-/// The centre-of-mass lever arm is found (the two-seed roller).
+/// The centre-of-mass lever arm is found (the two-seed roller); the re-simulated error falls.
 #[test]
 fn finds_rolling_lever_arm() {
-    named_and_error_falls("rolling_lever_arm", 6, false);
+    named_and_simulated_error_falls("rolling_lever_arm", 6);
 }
 
-/// The elastic-plastic rolling model is found (tilted drops on a plate of seeds).
+/// The elastic-plastic rolling model is found (tilted drops on a plate of seeds); the
+/// re-simulated error falls.
 #[test]
 fn finds_rolling_model() {
-    named_and_error_falls("rolling_model", 7, false);
+    named_and_simulated_error_falls("rolling_model", 7);
 }
 
-/// Apparatus friction differing from the inclined plane's is found (the apparatus coupon).
+/// Apparatus friction differing from the inclined plane's is found (the apparatus coupon);
+/// the re-simulated error falls.
 #[test]
 fn finds_wall_friction() {
-    named_and_error_falls("wall_friction", 8, false);
+    named_and_simulated_error_falls("wall_friction", 8);
 }
 
-/// Without an effect, none is named and the errors stay as they are.
+/// Without an effect none is named, and the re-calibrated base model, simulated again,
+/// reproduces the data to within their noise: RMS normalised residual below 1 (the synthetic
+/// noise alone gives about 0.45: 0.5 lab scatters against a normalising SD of 1.12 scatters).
+/// (Its error before and after are one number then: nothing is added to the model. A
+/// candidate effect with one more parameter may still fit the noise a little better when
+/// simulated; the criterion's penalty is what keeps it out.)
 #[test]
 fn names_none_without_an_effect() {
-    let d = blind("none", 4, false);
+    let d = blind("none", 4, true);
+    assert!(d.verified);
     assert_eq!(d.effect, "none", "candidates {:#?}", d.candidates);
-    assert_eq!(d.error_after, d.error_before);
+    assert!(d.failures.is_empty(), "{:?}", d.failures);
+    assert!(
+        d.error_before < 1.0,
+        "re-simulated base: {}",
+        d.error_before
+    );
 }
