@@ -7,11 +7,8 @@
 
 use std::sync::OnceLock;
 
-use clumpdem::study::closed_loop::effects::apply;
 use clumpdem::study::closed_loop::synth::{plan, synth, SynthConfig};
-use clumpdem::study::closed_loop::{
-    base_set, diagnose, sigmas, simulated_residuals, warm, DiagnoseConfig, Diagnosis, Simulator,
-};
+use clumpdem::study::closed_loop::{diagnose, warm, DiagnoseConfig, Diagnosis, Simulator};
 
 fn shared() -> &'static (DiagnoseConfig, Simulator) {
     static S: OnceLock<(DiagnoseConfig, Simulator)> = OnceLock::new();
