@@ -28,6 +28,9 @@ enum Command {
     Doe(cli::doe::Command),
     /// Calibrate like the paper: PB, steepest ascent, BBD, optimum, verification, report.
     Calibrate(cli::calibrate::Args),
+    /// Campaigns run elsewhere: plan, run-one, status, list, merge, next, slurm (job arrays).
+    #[command(subcommand)]
+    Campaign(cli::campaign::Command),
     /// Blind measured-style data from a truth model with one hidden effect.
     Synth(cli::synth::Args),
     /// Find the effect the calibrated model lacks in measured data; report before/after.
@@ -48,6 +51,7 @@ fn main() {
         Command::Repose(a) => cli::repose::run(a),
         Command::SphereStudy(a) => cli::sphere_study::run(a),
         Command::Calibrate(a) => cli::calibrate::run(a),
+        Command::Campaign(c) => cli::campaign::run(c),
         Command::Synth(a) => cli::synth::run(a),
         Command::Diagnose(a) => cli::diagnose::run(a),
         Command::Identify(a) => cli::identify::run(a),

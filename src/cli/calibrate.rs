@@ -6,7 +6,7 @@
 use anyhow::{Context, Result};
 use clumpdem::experiments::repose::{load_clump, ClumpSource, ReposeConfig};
 use clumpdem::study::calibrate::{
-    config_field, config_of_point, repose_response, with_physical_bounds,
+    config_field, config_of_point, point_config, repose_response, with_physical_bounds, RESPONSES,
 };
 use clumpdem::study::campaign::{CampaignConfig, Point, Response};
 use clumpdem::study::chain::{self, ChainConfig, ChainResult, FactorSpec, Stage, Summary, Tally};
@@ -24,7 +24,7 @@ pub struct Args {
     /// Output folder: one campaign CSV per stage (resumable), report.md, figures,
     /// calibration.json and optimum.toml.
     #[arg(long)]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Screening factors and levels (paper Table 2 layout; default: the paper's Table 2).
     #[arg(long)]
     levels: Option<PathBuf>,
@@ -62,7 +62,7 @@ pub struct Args {
     seed: u64,
     /// Use a known analytic response instead of the simulation (tests the chain and report).
     #[arg(long)]
-    demo: bool,
+    pub(crate) demo: bool,
     /// Small piles of coarse seeds (100 seeds of the 5-sphere chain, 50 mm cylinder): minutes.
     #[arg(long)]
     quick: bool,
@@ -188,8 +188,21 @@ fn write_optimum(
     Ok(())
 }
 
-/// Run `clumpdem calibrate`.
-pub fn run(a: Args) -> Result<()> {
+/// A calibration resolved from its arguments: the chain, the campaign settings and the repose
+/// configs its runs start from.
+pub(crate) struct Setup {
+    /// The chain's settings.
+    pub(crate) chain: ChainConfig,
+    /// The campaign settings of every stage.
+    pub(crate) campaign: CampaignConfig,
+    /// The repose config the design points are set on.
+    pub(crate) base: ReposeConfig,
+    /// The repose config of the check on another clump (`--check-spheres`).
+    check_base: Option<ReposeConfig>,
+}
+
+/// Resolve a calibration's arguments; `None` when `--print-config` printed the config.
+pub(crate) fn setup(a: &Args) -> Result<Option<Setup>> {
     let factors = match &a.levels {
         Some(p) => FactorSpec::from_csv(p)?,
         None => FactorSpec::from_csv_str(TABLE2, "paper Table 2")?,
@@ -203,9 +216,9 @@ pub fn run(a: Args) -> Result<()> {
     cfg.verification_replicates = a.verification_replicates;
     cfg.bootstrap.draws = a.bootstrap_draws;
     cfg.bootstrap.seed = a.seed;
-    let base = base_config(&a)?;
+    let base = base_config(a)?;
     if a.cfg.print(&base)? {
-        return Ok(());
+        return Ok(None);
     }
     let check_base = a.check_spheres.filter(|_| !a.demo).map(|n| {
         let mut c = base.clone();
@@ -223,28 +236,83 @@ pub fn run(a: Args) -> Result<()> {
         responses: if a.demo {
             vec!["angle_deg".into()]
         } else {
-            vec!["angle_deg".into(), "pile_height_m".into()]
+            RESPONSES.iter().map(|s| s.to_string()).collect()
         },
         progress: !a.quiet,
         ..Default::default()
     };
-    let clump = load_clump(&base)?;
-    let check_clump = check_base.as_ref().map(load_clump).transpose()?;
+    Ok(Some(Setup {
+        chain: cfg,
+        campaign: cc,
+        base,
+        check_base,
+    }))
+}
+
+impl Setup {
+    /// The repose config a stage's design points are set on.
+    fn stage_base(&self, stage: Stage) -> &ReposeConfig {
+        match (stage, &self.check_base) {
+            (Stage::ClumpCheck, Some(b)) => b,
+            _ => &self.base,
+        }
+    }
+
+    /// The complete config of the run of `p` in `stage` with `seed` (`None` with `--demo`).
+    pub(crate) fn run_config(
+        &self,
+        demo: bool,
+        stage: Stage,
+        p: &Point,
+        seed: u64,
+    ) -> Result<Option<ReposeConfig>> {
+        match demo {
+            true => Ok(None),
+            false => Ok(Some(point_config(
+                self.stage_base(stage),
+                &self.chain.factors,
+                p,
+                seed,
+            )?)),
+        }
+    }
+}
+
+/// The demo's responses of a run.
+pub(crate) fn demo_responses(p: &Point, seed: u64) -> Response {
+    Response::from([("angle_deg".to_string(), demo_response(p, seed))])
+}
+
+/// Run `clumpdem calibrate`.
+pub fn run(a: Args) -> Result<()> {
+    let Some(s) = setup(&a)? else {
+        return Ok(());
+    };
+    let clump = load_clump(&s.base)?;
+    let check_clump = s.check_base.as_ref().map(load_clump).transpose()?;
     let sim = |stage: Stage, p: &Point, _: u32, seed: u64| -> clumpdem::Result<Response> {
         if a.demo {
-            return Ok(Response::from([(
-                "angle_deg".to_string(),
-                demo_response(p, seed),
-            )]));
+            return Ok(demo_responses(p, seed));
         }
-        match (stage, &check_base, &check_clump) {
-            (Stage::ClumpCheck, Some(b), Some(c)) => repose_response(b, c, &cfg.factors, p, seed),
-            _ => repose_response(&base, &clump, &cfg.factors, p, seed),
-        }
+        let clump = match (stage, &check_clump) {
+            (Stage::ClumpCheck, Some(c)) => c,
+            _ => &clump,
+        };
+        repose_response(s.stage_base(stage), clump, &s.chain.factors, p, seed)
     };
     let tally = Mutex::new(Tally::default());
-    let result = chain::calibrate(&cfg, chain::campaign_evaluator(&a.out, &cc, &tally, sim))?;
+    let result = chain::calibrate(
+        &s.chain,
+        chain::campaign_evaluator(&a.out, &s.campaign, &tally, sim),
+    )?;
     let tally = tally.into_inner().unwrap_or_else(|e| e.into_inner());
+    finish(&a, &s, &result, tally)
+}
+
+/// Write the report, `calibration.json` and `optimum.toml` of a finished chain into `--out`,
+/// and print the report's path (or the JSON with `--json`).
+pub(crate) fn finish(a: &Args, s: &Setup, result: &ChainResult, tally: Tally) -> Result<()> {
+    let (cfg, base) = (&s.chain, &s.base);
     let reference = Reference {
         label: "paper (EDEM)".into(),
         optimum: vec![("E".into(), 0.43), ("G".into(), 0.50), ("H".into(), 0.12)],
@@ -254,15 +322,16 @@ pub fn run(a: Args) -> Result<()> {
         "Responses: the `--demo` analytic stand-in (a known quadratic + noise), not a simulation."
             .to_string()
     } else {
+        let clump = load_clump(base)?;
         format!(
             "Responses: the hollow-cylinder repose simulation on clumpdem: {} seeds of {:?} ({} spheres), cylinder {} mm, lift {} m/s, time step rule {:?} at {}; factors not carried past screening at Table 2's middle levels. {} simulations, {:.0} s of run time on {} runs at a time ({:.1} min of wall time).",
             base.seeds, base.clump, clump.spheres.len(), base.cylinder.inner_diameter * 1e3, base.cylinder.lift_speed, base.time_step.rule, base.time_step.fraction,
             result.runs, tally.run_time_s, a.threads, tally.run_time_s / a.threads as f64 / 60.0
         )
     };
-    let path = report::write_report(&result, &cfg, Some(&reference), &intro, &a.out)?;
+    let path = report::write_report(result, cfg, Some(&reference), &intro, &a.out)?;
     let out = result_json(
-        &result,
+        result,
         &cfg.factors,
         tally,
         a.threads,
@@ -276,7 +345,7 @@ pub fn run(a: Args) -> Result<()> {
         let fresh = clumpdem::study::campaign::run_seed(a.seed ^ 0x6f70_7469_6d75_6d00, 1, 0) >> 1;
         write_optimum(
             &a.out.join("optimum.toml"),
-            &base,
+            base,
             &cfg.factors,
             &result.optimum,
             fresh,

@@ -2,6 +2,7 @@
 //! flags, the standard-output writer and the parsers of numeric flags.
 
 pub mod calibrate;
+pub mod campaign;
 pub mod clump;
 pub mod config;
 pub mod diagnose;

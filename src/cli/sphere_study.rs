@@ -29,11 +29,11 @@ pub struct Args {
     seeds: Option<usize>,
     /// Output folder (resumable: finished runs are kept).
     #[arg(long, value_name = "DIR", default_value = "out/sphere-study")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
 }
 
-/// Run `clumpdem sphere-study`.
-pub fn run(a: Args) -> anyhow::Result<()> {
+/// The study's resolved config (`None` when `--print-config` printed it).
+pub(crate) fn config(a: &Args) -> anyhow::Result<Option<ReposeConfig>> {
     let cfg = a.cfg.resolve(&ReposeConfig::default(), |cfg| {
         if let Some(n) = a.seeds {
             cfg.seeds = n;
@@ -41,19 +41,33 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         cfg.vtk_interval = 0.0;
         Ok(())
     })?;
-    if a.cfg.print(&cfg)? {
+    Ok((!a.cfg.print(&cfg)?).then_some(cfg))
+}
+
+/// Counts, replicates and runs at a time of the study.
+pub(crate) fn design(a: &Args) -> (&[usize], u32, usize) {
+    (&a.counts, a.replicates, a.threads)
+}
+
+/// Run `clumpdem sphere-study`.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let Some(cfg) = config(&a)? else {
         return Ok(());
-    }
+    };
     let rows = sphere_study(&cfg, &a.counts, a.replicates, a.threads, &a.out)?;
-    let md = a.out.join("sphere_study.md");
+    print_table(&a.out, rows.len())
+}
+
+/// Print the study's table and where its files are.
+pub(crate) fn print_table(out: &std::path::Path, rows: usize) -> anyhow::Result<()> {
+    let md = out.join("sphere_study.md");
     out!(
         "{}",
         clumpdem::config::read_text("sphere-study table", &md)?
     );
     outln!(
-        "wrote {} rows to {}/sphere_study.{{csv,md,svg}}",
-        rows.len(),
-        a.out.display()
+        "wrote {rows} rows to {}/sphere_study.{{csv,md,svg}}",
+        out.display()
     );
     Ok(())
 }

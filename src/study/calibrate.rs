@@ -107,6 +107,22 @@ pub fn config_of_point(
     Ok(cfg)
 }
 
+/// The responses of a calibration run, in the stage CSV's order.
+pub const RESPONSES: [&str; 2] = ["angle_deg", "pile_height_m"];
+
+/// The complete config of design point `p` run with `seed` (no VTK frames).
+pub fn point_config(
+    base: &ReposeConfig,
+    factors: &[FactorSpec],
+    p: &Point,
+    seed: u64,
+) -> Result<ReposeConfig> {
+    let mut cfg = config_of_point(base, factors, p)?;
+    cfg.seed = seed;
+    cfg.vtk_interval = 0.0;
+    Ok(cfg)
+}
+
 /// Simulate design point `p` with `seed`: the response `angle_deg` (and the pile height).
 pub fn repose_response(
     base: &ReposeConfig,
@@ -115,14 +131,9 @@ pub fn repose_response(
     p: &Point,
     seed: u64,
 ) -> Result<Response> {
-    let mut cfg = config_of_point(base, factors, p)?;
-    cfg.seed = seed;
-    cfg.vtk_interval = 0.0;
+    let cfg = point_config(base, factors, p, seed)?;
     let (r, _) = run_repose(&cfg, clump, None, &mut |_| {})?;
-    Ok(Response::from([
-        ("angle_deg".to_string(), r.angle_deg),
-        ("pile_height_m".to_string(), r.pile_height_m),
-    ]))
+    crate::study::plan::repose_responses(&r, &RESPONSES)
 }
 
 #[cfg(test)]

@@ -312,6 +312,54 @@ fn read_existing(
     Ok(out)
 }
 
+/// The finished records of a campaign CSV, checked against `points` and `config` as a resumed
+/// campaign checks them (nothing is run or written; a missing file has none).
+pub fn read_finished(
+    points: &[Point],
+    config: &CampaignConfig,
+    csv_path: &Path,
+) -> Result<Vec<Record>> {
+    let names = check_points(points)?;
+    let by_run: BTreeMap<u32, &Point> = points.iter().map(|p| (p.run, p)).collect();
+    let mut notes = vec![];
+    let mut recs = match std::fs::read_to_string(csv_path) {
+        Ok(t) if !t.ends_with('\n') && !t.is_empty() => {
+            return Err(Error::invalid(format!(
+                "{}: the last line is cut short",
+                csv_path.display()
+            )))
+        }
+        Ok(_) => read_existing(
+            csv_path,
+            &by_run,
+            &header(&names, &config.responses),
+            config,
+            &mut notes,
+        )?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => vec![],
+        Err(e) => return Err(Error::io(csv_path, e)),
+    };
+    recs.sort_by_key(|r| (r.run, r.replicate));
+    Ok(recs)
+}
+
+/// Write `records` as a whole campaign CSV (the columns a campaign writes, rows sorted by run
+/// and replicate), atomically.
+pub fn write_records(
+    csv_path: &Path,
+    factors: &[String],
+    responses: &[String],
+    records: &[Record],
+) -> Result<()> {
+    let mut sorted: Vec<&Record> = records.iter().collect();
+    sorted.sort_by_key(|r| (r.run, r.replicate));
+    let mut text = header(factors, responses).join(",") + "\n";
+    for r in sorted {
+        text += &record_line(r);
+    }
+    crate::output::write_atomic(csv_path, text.as_bytes())
+}
+
 /// The progress bar: hidden unless asked for and stderr is a terminal.
 fn progress_bar(config: &CampaignConfig, total: usize, done: usize) -> ProgressBar {
     if !config.progress || !std::io::stderr().is_terminal() {

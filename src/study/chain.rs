@@ -51,6 +51,11 @@ impl Stage {
         }
     }
 
+    /// The stage of a short name ([`Stage::name`]).
+    pub fn from_name(name: &str) -> Option<Stage> {
+        Stage::all().into_iter().find(|s| s.name() == name)
+    }
+
     /// Mixed into the campaign seed: 0 for the design stages, so that their replicates share
     /// seeds (common random numbers); others for the verification stages, whose seeds are
     /// used nowhere in the design.
@@ -1062,12 +1067,8 @@ where
     S: Fn(Stage, &Point, u32, u64) -> Result<Response> + Sync + 'a,
 {
     move |req: &Request| {
-        let csv: PathBuf = dir.join(format!("{}.csv", req.stage.name()));
-        let cc = CampaignConfig {
-            replicates: req.replicates,
-            seed: config.seed ^ req.stage.seed_salt(),
-            ..config.clone()
-        };
+        let csv = stage_csv(dir, req.stage);
+        let cc = stage_config(config, req);
         let out = campaign::run_campaign_part(req.points, req.runs, &cc, &csv, |p, r, s| {
             simulate(req.stage, p, r, s)
         })?;
@@ -1077,22 +1078,94 @@ where
                 req.stage.name()
             )));
         }
-        let mut by_run: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
-        let mut t = tally.lock().unwrap_or_else(|e| e.into_inner());
-        for r in out
-            .records
-            .iter()
-            .filter(|r| req.runs.contains(&r.run) && r.replicate < req.replicates)
-        {
-            by_run.entry(r.run).or_default().push(r.responses[0]);
-            t.runs += 1;
-            t.run_time_s += r.wall_time_s;
-        }
-        Ok(req
+        Ok(answer(req, &out.records, tally))
+    }
+}
+
+/// The campaign config of a stage: `config` with the request's replicates and the stage's seed
+/// ([`Stage::seed_salt`] mixed into the campaign seed).
+pub fn stage_config(config: &CampaignConfig, req: &Request) -> CampaignConfig {
+    CampaignConfig {
+        replicates: req.replicates,
+        seed: config.seed ^ req.stage.seed_salt(),
+        ..config.clone()
+    }
+}
+
+/// The file of a stage's campaign in `dir`.
+pub fn stage_csv(dir: &Path, stage: Stage) -> PathBuf {
+    dir.join(format!("{}.csv", stage.name()))
+}
+
+/// The evaluator's answer to `req` from finished records: the replicates of the first response
+/// per requested run; every record used is added to `tally`.
+fn answer(req: &Request, records: &[campaign::Record], tally: &Mutex<Tally>) -> Vec<Vec<f64>> {
+    let mut by_run: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+    let mut t = tally.lock().unwrap_or_else(|e| e.into_inner());
+    for r in records
+        .iter()
+        .filter(|r| req.runs.contains(&r.run) && r.replicate < req.replicates)
+    {
+        by_run.entry(r.run).or_default().push(r.responses[0]);
+        t.runs += 1;
+        t.run_time_s += r.wall_time_s;
+    }
+    req.runs
+        .iter()
+        .map(|id| by_run.remove(id).unwrap_or_default())
+        .collect()
+}
+
+/// A run the chain asked for that is not in its stage's file yet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PendingRun {
+    /// The stage.
+    pub stage: Stage,
+    /// The design point.
+    pub point: Point,
+    /// Replicate index, from 0.
+    pub replicate: u32,
+    /// The seed the local campaign would give it ([`campaign::run_seed`] of the stage's seed).
+    pub seed: u64,
+}
+
+/// The message of the error a [`replay_evaluator`] stops the chain with.
+pub const PENDING: &str = "the chain waits for runs that are not finished";
+
+/// An evaluator that only reads: each stage's finished runs from `dir/<stage>.csv` as
+/// [`campaign_evaluator`] writes them; at the first request with runs not in the file it puts
+/// them in `pending` and stops the chain with the error [`PENDING`]. Replaying the chain on
+/// the files a local campaign (or a merge of runs made elsewhere) wrote thus gives the local
+/// result, or the next runs to make.
+pub fn replay_evaluator<'a>(
+    dir: &'a Path,
+    config: &'a CampaignConfig,
+    tally: &'a Mutex<Tally>,
+    pending: &'a Mutex<Vec<PendingRun>>,
+) -> impl FnMut(&Request) -> Result<Vec<Vec<f64>>> + 'a {
+    move |req: &Request| {
+        let cc = stage_config(config, req);
+        let records = campaign::read_finished(req.points, &cc, &stage_csv(dir, req.stage))?;
+        let done: std::collections::BTreeSet<(u32, u32)> =
+            records.iter().map(|r| (r.run, r.replicate)).collect();
+        let missing: Vec<PendingRun> = req
             .runs
             .iter()
-            .map(|id| by_run.remove(id).unwrap_or_default())
-            .collect())
+            .filter_map(|id| req.points.iter().find(|p| p.run == *id))
+            .flat_map(|p| (0..req.replicates).map(move |k| (p, k)))
+            .filter(|(p, k)| !done.contains(&(p.run, *k)))
+            .map(|(p, k)| PendingRun {
+                stage: req.stage,
+                point: p.clone(),
+                replicate: k,
+                seed: campaign::run_seed(cc.seed, p.run, k),
+            })
+            .collect();
+        if !missing.is_empty() {
+            *pending.lock().unwrap_or_else(|e| e.into_inner()) = missing;
+            return Err(Error::invalid(PENDING));
+        }
+        Ok(answer(req, &records, tally))
     }
 }
 

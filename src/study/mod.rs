@@ -5,6 +5,7 @@ pub mod campaign;
 pub mod chain;
 pub mod closed_loop;
 pub mod doe;
+pub mod plan;
 pub mod report;
 pub mod sphere_study;
 pub mod uncertainty;

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::experiments::repose::{load_clump, run_repose, ClumpSource, ReposeConfig};
 use crate::plot::{Chart, Mark, Style};
-use crate::study::campaign::{run_campaign, CampaignConfig, Point, Response};
+use crate::study::campaign::{run_campaign, CampaignConfig, Point, Record};
 
 /// The physical angle of repose (deg), Table 1 / text.
 pub const PHYSICAL_ANGLE_DEG: f64 = 24.57;
@@ -45,7 +45,41 @@ pub struct SphereStudyRow {
     pub paper_minutes: Option<f64>,
 }
 
-const RESPONSES: [&str; 4] = ["angle_deg", "run_wall_s", "steps", "time_step_s"];
+/// The responses of a run, in the campaign CSV's order.
+pub const RESPONSES: [&str; 4] = ["angle_deg", "run_wall_s", "steps", "time_step_s"];
+
+/// The design points: one per count, run ids from 0.
+pub fn points(counts: &[usize]) -> Vec<Point> {
+    counts
+        .iter()
+        .enumerate()
+        .map(|(k, &n)| Point::new(k as u32, vec![("spheres".into(), n as f64)]))
+        .collect()
+}
+
+/// The campaign settings of the study (the config's seed is the campaign seed).
+pub fn campaign_config(cfg: &ReposeConfig, replicates: u32, threads: usize) -> CampaignConfig {
+    CampaignConfig {
+        replicates,
+        seed: cfg.seed,
+        threads,
+        responses: RESPONSES.iter().map(|s| s.to_string()).collect(),
+        ..CampaignConfig::default()
+    }
+}
+
+/// The complete config of the run of point `p` with `seed`: the peanut (or the chain, when the
+/// config's clump is a chain) with the point's spheres.
+pub fn run_config(cfg: &ReposeConfig, p: &Point, seed: u64) -> ReposeConfig {
+    let mut c = cfg.clone();
+    let spheres = p.get("spheres").unwrap_or(0.0) as usize;
+    c.clump = match cfg.clump {
+        ClumpSource::Chain { .. } => ClumpSource::Chain { spheres },
+        _ => ClumpSource::Peanut { spheres },
+    };
+    c.seed = seed;
+    c
+}
 
 /// Run the study into `out_dir` (campaign CSV `runs.csv`, resumable, shared by processes
 /// started on the same folder; `sphere_study.csv`, `sphere_study.md`, `sphere_study.svg`).
@@ -59,44 +93,33 @@ pub fn sphere_study(
     out_dir: &Path,
 ) -> Result<Vec<SphereStudyRow>> {
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
-    let points: Vec<Point> = counts
-        .iter()
-        .enumerate()
-        .map(|(k, &n)| Point::new(k as u32, vec![("spheres".into(), n as f64)]))
-        .collect();
-    let cc = CampaignConfig {
-        replicates,
-        seed: cfg.seed,
-        threads,
-        responses: RESPONSES.iter().map(|s| s.to_string()).collect(),
-        ..CampaignConfig::default()
-    };
-    let outcome = run_campaign(&points, &cc, &out_dir.join("runs.csv"), |p, _rep, seed| {
-        let mut c = cfg.clone();
-        let spheres = p.get("spheres").unwrap_or(0.0) as usize;
-        c.clump = match cfg.clump {
-            ClumpSource::Chain { .. } => ClumpSource::Chain { spheres },
-            _ => ClumpSource::Peanut { spheres },
-        };
-        c.seed = seed;
-        let clump = load_clump(&c)?;
-        let (r, _) = run_repose(&c, &clump, None, &mut |_| {})?;
-        let mut resp = Response::new();
-        for (k, v) in
-            RESPONSES
-                .iter()
-                .zip([r.angle_deg, r.wall_time_s, r.steps as f64, r.time_step_s])
-        {
-            resp.insert(k.to_string(), v);
-        }
-        Ok(resp)
-    })?;
+    let cc = campaign_config(cfg, replicates, threads);
+    let outcome = run_campaign(
+        &points(counts),
+        &cc,
+        &out_dir.join("runs.csv"),
+        |p, _rep, seed| {
+            let c = run_config(cfg, p, seed);
+            let clump = load_clump(&c)?;
+            let (r, _) = run_repose(&c, &clump, None, &mut |_| {})?;
+            crate::study::plan::repose_responses(&r, &RESPONSES)
+        },
+    )?;
+    summarise(counts, &outcome.records, out_dir)
+}
+
+/// The study's rows from its finished runs, written to `out_dir` (`sphere_study.csv`, `.md`,
+/// `.svg`).
+pub fn summarise(
+    counts: &[usize],
+    records: &[Record],
+    out_dir: &Path,
+) -> Result<Vec<SphereStudyRow>> {
     let rows: Vec<SphereStudyRow> = counts
         .iter()
         .enumerate()
         .map(|(k, &n)| {
-            let recs: Vec<&Vec<f64>> = outcome
-                .records
+            let recs: Vec<&Vec<f64>> = records
                 .iter()
                 .filter(|r| r.run == k as u32)
                 .map(|r| &r.responses)
