@@ -254,7 +254,7 @@ fn advance(dir: &Path, plan_next: bool) -> Result<Advance> {
     let indices = plan::add_runs(dir, new)?;
     let left = plan::to_run(dir)?.len();
     outln!(
-        "planned stage {stage}: runs {} ({} runs of the campaign to run)",
+        "planned stage {stage}: runs {}; {} runs of the campaign left to run",
         plan::index_ranges(&indices),
         left
     );
