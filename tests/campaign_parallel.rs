@@ -160,3 +160,47 @@ fn a_sphere_study_through_xargs_survives_a_killed_run() {
     assert!(!out.status.success() && err.contains("[0, 1]"), "{err}");
     std::fs::remove_dir_all(&root).ok();
 }
+
+#[test]
+fn a_calibration_pile_run_alone_equals_the_local_campaigns() {
+    let root = fresh("campaign-one-pile");
+    let (local, dist) = (root.join("local"), root.join("dist"));
+    let d = dist.to_str().unwrap();
+    let chain = ["--config", SMOKE, "--threads", "1", "--quiet"];
+    clumpdem(
+        &[
+            &["campaign", "plan", "calibrate"][..],
+            &chain,
+            &["--out", d],
+        ]
+        .concat(),
+    );
+    let ran = clumpdem(&["campaign", "run-one", d, "0"]);
+    assert!(ran.contains("plackett_burman-run1-rep0"), "{ran}");
+    clumpdem(&["campaign", "merge", d]);
+    // the local chain's first pile (run 1, replicate 0), then stopped
+    let mut child = Command::new(BIN)
+        .args(["calibrate", "--out", local.to_str().unwrap()])
+        .args(chain)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = local.join("plackett_burman.csv");
+    let t0 = Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count()) < 2 {
+        assert!(t0.elapsed() < Duration::from_secs(120), "no local pile");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let first = |p: &Path| {
+        let rows = rows_without(p, &["wall_time_s"]);
+        let mut l = rows.lines();
+        let head = l.next().unwrap().to_string();
+        let row = l.find(|r| r.starts_with("1,0,")).unwrap().to_string();
+        (head, row)
+    };
+    assert_eq!(first(&dist.join("plackett_burman.csv")), first(&csv));
+    std::fs::remove_dir_all(&root).ok();
+}
