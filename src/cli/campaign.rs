@@ -200,6 +200,9 @@ fn plan_cmd(kind: Kind) -> Result<()> {
     let args = PlanFile {
         args: stored_args()?,
     };
+    if args.args.iter().any(|a| a == "--print-config") {
+        bail!("campaign plan: --print-config only prints; run `clumpdem calibrate --print-config` (or sphere-study) instead");
+    }
     let path = plan_path(&dir);
     match std::fs::read_to_string(&path) {
         Ok(t) => {
