@@ -24,4 +24,5 @@ pub mod integrate;
 pub mod material;
 pub mod output;
 pub mod sim;
+pub mod stop;
 pub mod world;

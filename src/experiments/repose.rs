@@ -479,6 +479,7 @@ pub fn run_repose_mixed(
         if w.steps % check_every != 0 {
             continue;
         }
+        crate::stop::check("repose run", w.time)?;
         lost += remove_lost(&mut w, cfg.plate_half_size);
         let n = w.seed_count().max(1);
         let ke = w.kinetic_energy() / n as f64;
