@@ -135,17 +135,23 @@ pub fn load<T: Serialize + DeserializeOwned>(
     if !sets.is_empty() {
         merge(&mut merged, set_table(sets)?);
     }
+    let source = match sets.is_empty() {
+        true => source.to_string(),
+        false => format!("{source} with --set"),
+    };
+    from_value(merged, &source)
+}
+
+/// Read a `T` from a TOML value (a table built in memory, e.g. from a Python dict); errors name
+/// `source` and the key (`simulation config: unknown field `x` (at `domain.x`)`). Not validated.
+pub fn from_value<T: DeserializeOwned>(value: Value, source: &str) -> Result<T> {
     // read back through the TOML text: its errors point into the text, hence name the key
-    let text = to_toml(&merged)?;
+    let text = to_toml(&value)?;
     toml::from_str(&text).map_err(|e| {
         let at = e
             .span()
             .map(|s| format!(" (at `{}`)", key_at(&text, s.start)))
             .unwrap_or_default();
-        let source = match sets.is_empty() {
-            true => source.to_string(),
-            false => format!("{source} with --set"),
-        };
         Error::invalid(format!("{source}: {}{at}", e.message().trim_end()))
     })
 }
@@ -369,6 +375,20 @@ mod tests {
             from_toml::<ReposeConfig>(&to_toml(&cfg).unwrap()).unwrap(),
             cfg
         );
+    }
+
+    #[test]
+    fn values_built_in_memory_name_the_key() {
+        let v: Value = toml::from_str("seeds = 20\n[cylinder]\nlift_sped = 1.0\n").unwrap();
+        let e = from_value::<ReposeConfig>(v, "dict")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("dict: ") && e.contains("cylinder.lift_sped"),
+            "{e}"
+        );
+        let v: Value = toml::from_str("seeds = 20\n").unwrap();
+        assert_eq!(from_value::<ReposeConfig>(v, "dict").unwrap().seeds, 20);
     }
 
     #[test]
