@@ -212,3 +212,29 @@ def test_doe_fit_equals_the_command_line():
     assert set(py["anova"]) >= {"E", "G", "H"}
     with pytest.raises(ValueError, match="design"):
         clumpdem.doe.fit(TABLE7, "latin")
+
+
+def test_a_factory_fills_and_a_gate_counts_every_seed_that_fell_through():
+    sim = clumpdem.Simulation({"domain": {"min": [-0.1, -0.1, -0.01], "max": [0.1, 0.1, 0.2]},
+                               "time_step": 5e-5, "skin": 1e-3})
+    sim.add_material("peanut")
+    sim.add_material("steel")
+    for b, e, mu, mu_r in (("peanut", 0.6, 0.43, 0.50), ("steel", 0.485, 0.53, 0.12)):
+        sim.set_interaction({"a": "peanut", "b": b, "restitution": e, "static_friction": mu,
+                             "rolling_friction": mu_r, "cohesion": 0.0})
+    ball = sim.add_seed_type("ball", clumpdem.Clump.sphere(0.004, 1390.0), "peanut")
+    sim.add_wall("floor", {"kind": "plane", "point": [0, 0, 0], "normal": [0, 0, 1]}, "steel")
+    f = sim.add_factory(ball, {"region": {"kind": "box", "min": [-0.02, -0.02, 0.06],
+                                          "max": [0.02, 0.02, 0.08]},
+                               "rate": 1000.0, "total": 10})
+    gate = sim.add_sensor("gate", {"kind": "plane", "point": [0, 0, 0.04], "normal": [0, 0, 1]})
+    sim.run_for(0.2)
+    assert sim.factory_created(f) == 10 and sim.seed_count == 10
+    below = int((sim.positions()[:, 2] < 0.04).sum())
+    ev = sim.sensor_events(gate)
+    assert below > 0 and len(ev["seed"]) == below
+    assert ev["position"].shape == (below, 3) and ev["time"].dtype == np.float64
+    # a crossing is interpolated inside its step: the centre is on the gate plane (to g dt^2)
+    np.testing.assert_allclose(ev["position"][:, 2], 0.04, atol=1e-6)
+    assert sim.spheres().shape == (10, 5)
+    assert len(sim.left_domain()["seed"]) == 0
