@@ -98,6 +98,8 @@ def calibrate(
     samples: int = 12,
     iterations: int = 3,
     ess_target: float = 0.3,
+    pile_sd: Optional[float] = None,
+    replicates: int = 1,
     threads: int = 2,
     overrides: Optional[dict] = None,
     runs_csv: Optional[Path] = None,
@@ -105,8 +107,14 @@ def calibrate(
     """Run GrainLearning's iterative Bayesian filter on `clumpdem.repose`; the posterior.
 
     `bounds` default to Table 2's low and high levels; `overrides` (dotted keys) apply to every
-    run; `threads` piles run at a time (the GIL is released while they run). Every run is
+    run; each sample's angle is the mean of `replicates` piles (seeds `seed`, `seed + 1`, ...);
+    `threads` samples run at a time (the GIL is released while they run). Every run is
     appended to `runs_csv` when given.
+
+    The filter's likelihood is normal with variance `sigma * target^2` (GrainLearning's SMC),
+    `sigma` chosen for the target effective sample size. It takes the model as exact: with
+    `pile_sd` (deg, the scatter of a sample's angle from pile to pile) `sigma` is kept at or
+    above `(pile_sd / target)^2`, so that a sample is not preferred for the luck of its pile.
     """
     levels = table2_levels()
     bounds = {f: (bounds or {}).get(f, levels[f]) for f in factors}
@@ -119,7 +127,7 @@ def calibrate(
 
     def angle(point: np.ndarray) -> float:
         sets = {FIELDS[f]: float(v) for f, v in zip(factors, point)}
-        r = clumpdem.repose(config, threads=1, **overrides, **sets)
+        r = clumpdem.repose(config, replicates=replicates, threads=1, **overrides, **sets)
         return r["angle_deg"], r["wall_time_s"]
 
     def model(calibration: BayesianCalibration) -> None:
@@ -149,6 +157,7 @@ def calibrate(
             "obs_names": ["angle_deg"],
             "ctrl_name": "pile",
             "sim_name": "repose",
+            **sigma_bounds(pile_sd, target),
         },
         "inference": {
             "Bayes_filter": {"ess_target": ess_target},
@@ -165,6 +174,8 @@ def calibrate(
         "factors": list(factors),
         "bounds": {f: list(bounds[f]) for f in factors},
         "samples": samples,
+        "replicates": replicates,
+        "pile_sd_deg": pile_sd,
         "iterations_run": len({r["iteration"] for r in runs}),
         "sigma": float(np.ravel(calibration.system.sigma_max)[0]),
         "posterior": posterior_summary(factors, params, weights),
@@ -173,6 +184,14 @@ def calibrate(
         "runs": runs,
         "wall_time_s": time.perf_counter() - start,
     }
+
+
+def sigma_bounds(pile_sd: Optional[float], target: float) -> dict:
+    """GrainLearning's bounds on sigma for a pile-to-pile scatter `pile_sd` (deg), or none."""
+    if pile_sd is None:
+        return {}
+    floor = (pile_sd / target) ** 2
+    return {"sigma_lower_bound": floor, "sigma_tol": 0.5 * floor}
 
 
 def append_row(path: Path, row: dict) -> None:
@@ -219,6 +238,7 @@ def report(result: dict) -> str:
     """The posterior in words, one line per parameter."""
     lines = [f"GrainLearning posterior for {result['target_deg']} deg "
              f"({result['samples']} samples x {result['iterations_run']} iterations, "
+             f"{result['replicates']} pile(s) per sample, "
              f"{len(result['runs'])} piles, {result['wall_time_s']:.0f} s):"]
     for name, s in result["posterior"].items():
         lo, hi = s["interval95"]
@@ -262,7 +282,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--target", type=float, default=MEASURED_ANGLE, help="measured angle (deg)")
     p.add_argument("--samples", type=int, default=12, help="samples per iteration")
     p.add_argument("--iterations", type=int, default=3, help="iterations at most")
-    p.add_argument("--threads", type=int, default=2, help="piles at a time")
+    p.add_argument("--replicates", type=int, default=1, help="piles per sample (their mean angle)")
+    p.add_argument("--pile-sd", type=float, help="pile-to-pile sd of the angle (deg): the likelihood's width at least this")
+    p.add_argument("--threads", type=int, default=2, help="samples at a time")
     p.add_argument("--out", type=Path, help="write the result (JSON) here, and the runs beside it as CSV")
     p.add_argument("--plot", type=Path, help="draw the particles here (PNG, needs matplotlib)")
     a = p.parse_args(argv)
@@ -274,7 +296,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         runs_csv.unlink()
     result = calibrate(a.config, target=a.target, factors=a.factors.split(","),
                        bounds=parse_bounds(a.bounds), samples=a.samples,
-                       iterations=a.iterations, threads=a.threads, overrides=overrides,
+                       iterations=a.iterations, pile_sd=a.pile_sd, replicates=a.replicates,
+                       threads=a.threads, overrides=overrides,
                        runs_csv=runs_csv)
     print(report(result))
     if a.out:

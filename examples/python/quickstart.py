@@ -61,7 +61,7 @@ iy = np.clip(np.digitize(pile[:, 1], edges) - 1, 0, len(edges) - 2)
 height = np.zeros((len(edges) - 1, len(edges) - 1))
 np.maximum.at(height, (iy, ix), pile[:, 2] + pile[:, 3])
 print(f"pile height {1e3 * height.max():.1f} mm (the run measured "
-      f"{1e3 * result['pile_height_m']:.1f} mm)")
+      f"{1e3 * result['replicates'][0]['pile_height_m']:.1f} mm)")
 
 # %% 5. Draw it
 try:

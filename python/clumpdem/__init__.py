@@ -24,7 +24,7 @@ __all__ = ["repose", "repose_config", "clump", "Clump", "Simulation", "doe", "__
 PathOrConfig = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
 
 
-def _split(overrides: Mapping[str, Any]) -> dict:
+def _dotted(overrides: Mapping[str, Any]) -> dict:
     """Overrides as one dict of dotted keys (``seeds=20`` and ``**{"cylinder.lift_speed": 0.05}``)."""
     return {str(k): v for k, v in overrides.items()}
 
@@ -47,14 +47,14 @@ def repose(
     the run and raises ``KeyboardInterrupt``.
     """
     text = _clumpdem.repose_json(
-        _path_or_dict(config), _split(overrides), replicates, threads, _fspath(out)
+        _path_or_dict(config), _dotted(overrides), replicates, threads, _fspath(out)
     )
     return json.loads(text)
 
 
 def repose_config(config: PathOrConfig = None, **overrides: Any) -> str:
     """The effective repose config as TOML (``clumpdem repose --print-config``), checked."""
-    return _clumpdem.repose_config(_path_or_dict(config), _split(overrides))
+    return _clumpdem.repose_config(_path_or_dict(config), _dotted(overrides))
 
 
 def clump(
