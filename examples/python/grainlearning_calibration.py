@@ -16,6 +16,7 @@ import argparse
 import csv
 import json
 import sys
+import threading
 import time
 import tomllib
 from concurrent.futures import ThreadPoolExecutor
@@ -109,7 +110,8 @@ def calibrate(
     `bounds` default to Table 2's low and high levels; `overrides` (dotted keys) apply to every
     run; each sample's angle is the mean of `replicates` piles (seeds `seed`, `seed + 1`, ...);
     `threads` samples run at a time (the GIL is released while they run). Every run is
-    appended to `runs_csv` when given.
+    appended to `runs_csv` when given, as it ends; the runs already there are not run again
+    (the samples of a restarted calibration are the same: Halton, then a seeded mixture).
 
     The filter's likelihood is normal with variance `sigma * target^2` (GrainLearning's SMC),
     `sigma` chosen for the target effective sample size. It takes the model as exact: with
@@ -124,23 +126,29 @@ def calibrate(
     overrides = dict(overrides or {})
     runs: List[dict] = []
     last: Dict[str, np.ndarray] = {}
+    done = read_runs(runs_csv, factors)
+    lock = threading.Lock()
 
-    def angle(point: np.ndarray) -> float:
-        sets = {FIELDS[f]: float(v) for f, v in zip(factors, point)}
+    def run(iteration: int, point: np.ndarray) -> dict:
+        key = tuple(float(v) for v in point)
+        if key in done:
+            return done[key]
+        sets = {FIELDS[f]: v for f, v in zip(factors, key)}
         r = clumpdem.repose(config, replicates=replicates, threads=1, **overrides, **sets)
-        return r["angle_deg"], r["wall_time_s"]
+        row = {"iteration": iteration, **dict(zip(factors, key)),
+               "angle_deg": r["angle_deg"], "wall_time_s": r["wall_time_s"]}
+        if runs_csv is not None:
+            with lock:
+                append_row(runs_csv, row)
+        return row
 
     def model(calibration: BayesianCalibration) -> None:
         params = np.array(calibration.system.param_data, dtype=float)
+        it = calibration.curr_iter
         with ThreadPoolExecutor(max_workers=threads) as pool:
-            results = list(pool.map(angle, params))
-        angles = np.array([a for a, _ in results])
-        for p, (a, wall) in zip(params, results):
-            row = {"iteration": calibration.curr_iter, **dict(zip(factors, p.tolist())),
-                   "angle_deg": a, "wall_time_s": wall}
-            runs.append(row)
-            if runs_csv is not None:
-                append_row(runs_csv, row)
+            rows = list(pool.map(lambda p: run(it, p), params))
+        runs.extend(rows)
+        angles = np.array([r["angle_deg"] for r in rows])
         last["params"], last["angles"] = params, angles
         calibration.system.set_sim_data(angles.reshape(-1, 1, 1))
 
@@ -192,6 +200,16 @@ def sigma_bounds(pile_sd: Optional[float], target: float) -> dict:
         return {}
     floor = (pile_sd / target) ** 2
     return {"sigma_lower_bound": floor, "sigma_tol": 0.5 * floor}
+
+
+def read_runs(path: Optional[Path], factors: Sequence[str]) -> Dict[tuple, dict]:
+    """The runs of a runs CSV by their parameter values (empty without one)."""
+    if path is None or not path.exists():
+        return {}
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    num = lambda r: {k: (int(v) if k == "iteration" else float(v)) for k, v in r.items()}
+    return {tuple(float(r[f]) for f in factors): num(r) for r in rows}
 
 
 def append_row(path: Path, row: dict) -> None:
@@ -260,6 +278,16 @@ def parse_bounds(texts: Sequence[str]) -> Dict[str, Tuple[float, float]]:
     return out
 
 
+def check_settings(path: Path, settings: dict) -> None:
+    """Record the settings the runs CSV beside `path` belongs to; refuse other settings."""
+    text = json.dumps({k: str(v) for k, v in settings.items() if k not in ("plot", "threads")},
+                      indent=1, sort_keys=True)
+    if path.exists() and path.read_text() != text:
+        raise SystemExit(f"{path}: the runs beside it were made with other settings; "
+                         "choose another --out or remove them")
+    path.write_text(text)
+
+
 def toml_value(assignment: str) -> Tuple[str, object]:
     """`path=value` as the path and the value read as TOML (a bare word is text)."""
     key, _, text = assignment.partition("=")
@@ -285,15 +313,16 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--replicates", type=int, default=1, help="piles per sample (their mean angle)")
     p.add_argument("--pile-sd", type=float, help="pile-to-pile sd of the angle (deg): the likelihood's width at least this")
     p.add_argument("--threads", type=int, default=2, help="samples at a time")
-    p.add_argument("--out", type=Path, help="write the result (JSON) here, and the runs beside it as CSV")
+    p.add_argument("--out", type=Path, help="write the result (JSON) here, and the runs beside it "
+                   "as CSV as they end (a restart with the same arguments reuses them)")
     p.add_argument("--plot", type=Path, help="draw the particles here (PNG, needs matplotlib)")
     a = p.parse_args(argv)
     overrides = dict(toml_value(s) for s in a.set)
     if a.seeds is not None:
         overrides["seeds"] = a.seeds
     runs_csv = a.out.with_suffix(".runs.csv") if a.out else None
-    if runs_csv is not None and runs_csv.exists():
-        runs_csv.unlink()
+    if runs_csv is not None:
+        check_settings(runs_csv.with_suffix(".settings.json"), {**vars(a), "overrides": overrides})
     result = calibrate(a.config, target=a.target, factors=a.factors.split(","),
                        bounds=parse_bounds(a.bounds), samples=a.samples,
                        iterations=a.iterations, pile_sd=a.pile_sd, replicates=a.replicates,

@@ -22,9 +22,11 @@ def load_driver():
 def test_the_smoke_calibration_returns_a_posterior(tmp_path):
     gl = load_driver()
     bounds = {"E": (0.3, 0.9), "G": (0.2, 0.8)}
+    # the likelihood at least as wide as the smoke pile's scatter (2.65 deg): four samples do not
+    # collapse onto one, which would leave the mixture nothing to fit
     runs_csv = tmp_path / "runs.csv"
     r = gl.calibrate(SMOKE, factors=("E", "G"), bounds=bounds, samples=4, iterations=2,
-                     overrides={"seeds": 100}, runs_csv=runs_csv)
+                     pile_sd=2.65, overrides={"seeds": 100}, runs_csv=runs_csv)
     assert r["factors"] == ["E", "G"] and r["iterations_run"] in (1, 2)
     assert len(r["runs"]) == 4 * r["iterations_run"]
     assert len(runs_csv.read_text().strip().splitlines()) == 1 + len(r["runs"])
@@ -36,6 +38,12 @@ def test_the_smoke_calibration_returns_a_posterior(tmp_path):
         assert lo <= a <= s["mean"] <= b <= hi, (name, s)
         xs = np.array([p[name] for p in r["particles"]])
         assert abs(s["mean"] - w @ xs) < 1e-12
+    # a restart reads the runs back instead of running them again, and ends the same
+    lines = runs_csv.read_text()
+    again = gl.calibrate(SMOKE, factors=("E", "G"), bounds=bounds, samples=4, iterations=2,
+                         pile_sd=2.65, overrides={"seeds": 100}, runs_csv=runs_csv)
+    assert runs_csv.read_text() == lines
+    assert again["posterior"] == r["posterior"] and again["particles"] == r["particles"]
     # the most probable particle's angle is the model's at its parameters, bit for bit
     best = r["particles"][int(np.argmax(w))]
     again = clumpdem.repose(SMOKE, seeds=100, **{"seed_seed.static_friction": best["E"],
