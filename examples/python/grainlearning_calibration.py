@@ -2,7 +2,10 @@
 measured angle of repose with GrainLearning's iterative Bayesian filter, `clumpdem.repose` as
 the model; prints (and with --plot draws) the posterior: mean, 95 % interval, the particles.
 
-    python examples/python/grainlearning_calibration.py --seeds 100 --samples 12 --iterations 3
+    python examples/python/grainlearning_calibration.py --config assets/presets/smoke_repose.toml \
+        --samples 12 --iterations 3
+
+(the smoke pile, minutes; without --config it runs the 450-seed peanut-368 preset).
 
 Each iteration runs the model on a table of parameter samples (the first a Halton sequence over
 the bounds, the next ones drawn from a Gaussian mixture fitted to the weighted samples), weighs
