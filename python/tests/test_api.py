@@ -175,7 +175,7 @@ def test_a_resting_sphere_carries_its_weight_with_the_hertz_overlap():
     # the floor pushes with the weight (the seed is at rest), and the seed on the floor with it
     assert con["normal_force"][0] == pytest.approx(weight, rel=1e-3)
     assert sim.part_force(floor)[2] == pytest.approx(-weight, rel=1e-3)
-    # Hertz (Johnson, Contact Mechanics, Eq 4.22): F = 4/3 E* sqrt(R) d^1.5, 1/E* = sum (1 - nu^2)/E
+    # Hertz (Johnson, Contact Mechanics, section 4.2): F = 4/3 E* sqrt(R) d^1.5, 1/E* = sum (1 - nu^2)/E
     e_seed, e_steel = 2 * 6e6 * 1.4, 2 * 7e10 * 1.3
     e_star = 1 / ((1 - 0.4**2) / e_seed + (1 - 0.3**2) / e_steel)
     r = c.spheres[0, 3]
