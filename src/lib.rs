@@ -4,7 +4,8 @@
 //! Floors, bottom first; a module uses only the modules of the floors below its own
 //! (checked by `tests/floors.rs`):
 //!
-//! 1. `error`: errors that name the field (or file) and the allowed range
+//! 1. `error`, `stop`: errors that name the field (or file) and the allowed range; the
+//!    process-wide stop request (Ctrl-C from Python)
 //! 2. `config`: reading configs (TOML over the defaults, `--set`, provenance)
 //! 3. `shape`, `contact`, `integrate`, `measure`, `plot`: seed shapes, the contact law and the
 //!    pair search, the integrator, the measurement of a pile, charts
@@ -30,6 +31,7 @@ pub mod output;
 pub mod plot;
 pub mod shape;
 pub mod sim;
+pub mod stop;
 pub mod study;
 pub mod world;
 

@@ -17,7 +17,8 @@ pub struct Args {
     /// lab, all effects).
     #[command(flatten)]
     cfg: ConfigArgs,
-    /// Report directory (report.md, residuals.svg, diagnosis.json).
+    /// Report directory (report.md, residuals.svg, diagnosis.json; every finished simulation
+    /// in `simulations/`, read back by a re-run).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
     /// Print one JSON object.
@@ -51,8 +52,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let data = MeasuredData::read(&a.measured)?;
-    let sim = Simulator::new(cfg.lab.clone());
+    let sim = Simulator::new(cfg.lab.clone()).with_disk_cache(&a.out.join("simulations"))?;
     let d = diagnose(&cfg, &sim, &data)?;
+    for w in &d.warnings {
+        eprintln!("warning: {w}");
+    }
     write_report(&a.out, &d, &data)?;
     if a.json {
         let mut v = serde_json::to_value(&d)?;
@@ -64,9 +68,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         outln!("{}", serde_json::to_string(&v)?);
     } else {
         outln!(
-            "effect {} {:?}: error {:.3} -> {:.3}, held out {:.3} -> {:.3}; report in {}",
+            "effect {} {:?} ({}): error {:.3} -> {:.3}, held out {:.3} -> {:.3}; report in {}",
             d.effect,
             d.effect_parameters,
+            d.reason,
             d.error_before,
             d.error_after,
             d.held_out_error_before,

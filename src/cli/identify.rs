@@ -24,6 +24,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.cfg.print(&cfg)? {
         return Ok(());
     }
+    for w in cfg.candidate_effects()?.1 {
+        eprintln!("warning: {w}");
+    }
     let sim = Simulator::new(cfg.lab.clone());
     let t = identifiability(&cfg, &sim, &plan(&a.plan)?)?;
     match a.json {

@@ -40,6 +40,42 @@ pub enum ClumpSource {
     },
 }
 
+impl ClumpSource {
+    /// The same kind of clump with another sphere count (a clump file has a fixed one).
+    pub fn with_spheres(&self, spheres: usize) -> Result<ClumpSource> {
+        match self {
+            ClumpSource::Chain { .. } => Ok(ClumpSource::Chain { spheres }),
+            ClumpSource::Peanut { .. } => Ok(ClumpSource::Peanut { spheres }),
+            ClumpSource::File { path } => Err(Error::invalid(format!(
+                "the seed is the clump file {}: its sphere count ({spheres} asked) is fixed",
+                path.display()
+            ))),
+        }
+    }
+
+    /// Number of spheres, where the kind of clump can be built at any count (not a file).
+    pub fn spheres(&self) -> Option<usize> {
+        match self {
+            ClumpSource::Chain { spheres } | ClumpSource::Peanut { spheres } => Some(*spheres),
+            ClumpSource::File { .. } => None,
+        }
+    }
+
+    /// Build the clump (a plain x, y, z, r file gets `density`).
+    pub fn load(&self, density: f64) -> Result<ClumpModel> {
+        match self {
+            ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
+            ClumpSource::Chain { spheres } if *spheres >= 2 => {
+                Ok(ClumpModel::chain_peanut(*spheres))
+            }
+            ClumpSource::Chain { spheres } => Err(Error::invalid(format!(
+                "clump.spheres = {spheres}: a chain needs at least 2"
+            ))),
+            ClumpSource::File { path } => crate::clump::read_model(path, Some(density)),
+        }
+    }
+}
+
 /// The hollow cylinder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -102,9 +138,12 @@ pub struct ReposeConfig {
     pub contact: ContactOptions,
     /// Rest criteria.
     pub settle: SettleConfig,
-    /// Interval of VTK frames of the seeds' centres (s); 0 for none. Frames of every sphere are
-    /// written when the cylinder starts to rise and at the end.
+    /// Interval of VTK frames of the seeds' centres and the walls (s); 0 for none. Frames of
+    /// every sphere are written when the cylinder starts to rise and at the end.
     pub vtk_interval: f64,
+    /// Interval of the frames that also hold every sphere (s), a multiple of `vtk_interval`
+    /// in effect (written with the next frame due); 0 for the lift and the end only.
+    pub vtk_sphere_interval: f64,
     /// Angle measurement.
     pub measure: MeasureConfig,
     /// Random seed (factory positions and orientations).
@@ -144,6 +183,7 @@ impl Default for ReposeConfig {
                 check_interval: 0.01,
             },
             vtk_interval: 0.05,
+            vtk_sphere_interval: 0.0,
             measure: MeasureConfig::default(),
             seed: 1,
         }
@@ -239,6 +279,14 @@ impl ReposeConfig {
         check_range(
             &f("vtk_interval"),
             self.vtk_interval,
+            0.0,
+            f64::INFINITY,
+            true,
+            false,
+        )?;
+        check_range(
+            &f("vtk_sphere_interval"),
+            self.vtk_sphere_interval,
             0.0,
             f64::INFINITY,
             true,
@@ -470,14 +518,20 @@ pub fn run_repose_mixed(
     let mut lost = 0;
     let mut calm_checks = 0;
     let mut settled = false;
+    let mut next_spheres = cfg.vtk_sphere_interval;
     loop {
         let last = sim::step(&mut w, &mut factories)?;
         if let Some(v) = vtk.as_mut().filter(|_| w.steps % vtk_every == 0) {
-            v.write(&w, false)?;
+            let spheres = cfg.vtk_sphere_interval > 0.0 && w.time >= next_spheres - 0.5 * dt;
+            if spheres {
+                next_spheres += cfg.vtk_sphere_interval;
+            }
+            v.write(&w, spheres)?;
         }
         if w.steps % check_every != 0 {
             continue;
         }
+        crate::stop::check("repose run", w.time)?;
         lost += remove_lost(&mut w, cfg.plate_half_size);
         let n = w.seed_count().max(1);
         let ke = w.kinetic_energy() / n as f64;
@@ -607,11 +661,5 @@ fn write_record(dir: &Path, result: &ReposeResult, cfg: &ReposeConfig) -> Result
 
 /// The seed model a config names (a plain x, y, z, r file gets the seed material's density).
 pub fn load_clump(cfg: &ReposeConfig) -> Result<ClumpModel> {
-    match &cfg.clump {
-        ClumpSource::Peanut { spheres } => crate::clump::peanut_model(*spheres),
-        ClumpSource::Chain { spheres } => Ok(ClumpModel::chain_peanut(*spheres)),
-        ClumpSource::File { path } => {
-            crate::clump::read_model(path, Some(cfg.seed_material.density))
-        }
-    }
+    cfg.clump.load(cfg.seed_material.density)
 }

@@ -46,7 +46,8 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
     let _ = writeln!(
         s,
         "Effect chosen: **{}** {:?}. RMS of normalised residuals: fitted {:.3} -> {:.3}, held out \
-         (leave one condition out) {:.3} -> {:.3}. {} observations, {} simulations; errors {}.\n",
+         (leave one condition out) {:.3} -> {:.3}. {} observations, {} simulations, {} runs read \
+         from the cache; errors {}.\n",
         d.effect,
         d.effect_parameters,
         d.error_before,
@@ -55,12 +56,14 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
         d.held_out_error_after,
         d.observations,
         d.simulations,
+        d.cache_hits,
         if d.verified {
             "from re-simulated calibrated models"
         } else {
             "first-order predictions"
         }
     );
+    s += &verdict_lines(d);
     s += "## Candidates\n\n| effect | BIC | AIC | chi2 | k | explained | fitted RMS | held-out RMS | effect parameter |\n|---|---|---|---|---|---|---|---|---|\n";
     for c in &d.candidates {
         let _ = writeln!(
@@ -101,6 +104,35 @@ pub fn markdown(d: &Diagnosis, data: &MeasuredData) -> String {
         for f in &d.failures {
             let _ = writeln!(s, "- {f}");
         }
+    }
+    s
+}
+
+/// The verdict in words: why, whether the residual is explained, which candidates the data
+/// cannot tell apart, which library effects were left out.
+fn verdict_lines(d: &Diagnosis) -> String {
+    let mut s = format!(
+        "`{}`: {}.\n\nWhy: {}.\n\n",
+        d.effect, d.description, d.reason
+    );
+    if d.unexplained {
+        s += "**The residual is not explained by any candidate.**\n\n";
+    }
+    if !d.indistinguishable.is_empty() {
+        let others: Vec<String> = d
+            .indistinguishable
+            .iter()
+            .map(|a| format!("`{}` (explains {:.0} %)", a.effect, 100.0 * a.explained))
+            .collect();
+        let _ = writeln!(
+            s,
+            "The data cannot tell `{}` from {} (within the BIC margin).\n",
+            d.effect,
+            others.join(", ")
+        );
+    }
+    for w in &d.warnings {
+        let _ = writeln!(s, "Warning: {w}.\n");
     }
     s
 }
