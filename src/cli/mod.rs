@@ -9,6 +9,7 @@ pub mod diagnose;
 pub mod doe;
 pub mod identify;
 pub mod impact;
+pub mod progress;
 pub mod repose;
 pub mod sphere_study;
 pub mod synth;

@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 
 use super::{at_least, outln, seed_value, with_default, ConfigArgs};
-use clumpdem::experiments::repose::{load_clump, run_replicates, ClumpSource, ReposeConfig};
+use clumpdem::experiments::repose::{
+    load_clump, run_replicates_observed, ClumpSource, ReposeConfig,
+};
 
 /// The config the file, `--set` and the flags apply to: the paper's verification case.
 pub fn default_config() -> ReposeConfig {
@@ -66,6 +68,9 @@ pub struct Args {
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
+    /// No progress bars on stderr (they are shown only on a terminal).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// The config with the file, the `--set` assignments and the flags applied, checked.
@@ -103,7 +108,24 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     let clump = load_clump(&cfg)?;
-    let s = run_replicates(&cfg, &clump, a.replicates, a.threads, a.out.as_deref())?;
+    let bars = super::progress::ReposeBars::new(a.replicates, cfg.seeds, a.quiet);
+    let observe = |k: usize, p: &clumpdem::experiments::repose::Progress| {
+        if let Some(b) = &bars {
+            b.observe(k, p);
+        }
+    };
+    let s = run_replicates_observed(
+        &cfg,
+        &clump,
+        a.replicates,
+        a.threads,
+        a.out.as_deref(),
+        &observe,
+    );
+    if let Some(b) = &bars {
+        b.finish();
+    }
+    let s = s?;
     if a.json {
         outln!("{}", serde_json::to_string(&s)?);
     } else {

@@ -700,12 +700,25 @@ pub fn run_replicates(
     threads: usize,
     out_dir: Option<&Path>,
 ) -> Result<ReplicateSummary> {
+    run_replicates_observed(cfg, clump, replicates, threads, out_dir, &|_, _| {})
+}
+
+/// [`run_replicates`], reporting each replicate's progress to `observe(k, progress)` (called
+/// from the threads that run them).
+pub fn run_replicates_observed(
+    cfg: &ReposeConfig,
+    clump: &ClumpModel,
+    replicates: usize,
+    threads: usize,
+    out_dir: Option<&Path>,
+    observe: &(dyn Fn(usize, &Progress) + Sync),
+) -> Result<ReplicateSummary> {
     let start = Instant::now();
     let reps = crate::sim::runs_at_a_time(replicates, threads, |k| {
         let mut c = cfg.clone();
         c.seed = cfg.seed + k as u64;
         let dir = out_dir.map(|d| d.join(format!("rep-{k}")));
-        run_repose(&c, clump, dir.as_deref(), &mut |_| {}).map(|x| x.0)
+        run_repose(&c, clump, dir.as_deref(), &mut |p| observe(k, p)).map(|x| x.0)
     })?;
     let reps: Vec<ReposeResult> = reps.into_iter().collect::<Result<_>>()?;
     summarise(reps, start.elapsed().as_secs_f64())
