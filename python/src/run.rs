@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use clumpdem::config::{load, merge, read_text, to_toml, Config};
-use clumpdem::experiments::repose::{load_clump, run_replicates, ReposeConfig};
+use clumpdem::experiments::repose::{load_clump, ReposeConfig};
+use clumpdem::study::replicates::run_replicates;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use toml::{Table, Value};
