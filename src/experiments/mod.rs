@@ -1,6 +1,7 @@
 //! Experiments: single-particle impacts (vs analytic Hertz), the hollow-cylinder repose test,
-//! and seeder mechanisms.
+//! seeder mechanisms, and hopper discharge against Beverloo.
 
+pub mod hopper;
 pub mod impact;
 pub mod lab;
 pub mod repose;
