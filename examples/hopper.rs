@@ -38,6 +38,15 @@ struct Args {
     /// Hopper diameter (mm) [default: sized for the seeds, see `HopperConfig::for_seeds`].
     #[arg(long)]
     diameter_mm: Option<f64>,
+    /// Static friction of both interactions [default: the calibrated set].
+    #[arg(long)]
+    static_friction: Option<f64>,
+    /// Rolling friction of both interactions [default: the calibrated set].
+    #[arg(long)]
+    rolling_friction: Option<f64>,
+    /// Cylinder height (m) [default: sized for the seeds].
+    #[arg(long)]
+    height: Option<f64>,
     /// Random seed of the lattice.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -45,6 +54,10 @@ struct Args {
     #[arg(long)]
     json: bool,
 }
+
+/// Largest difference of the two halves' rates, as a fraction of the window's rate, for a
+/// steady flow.
+const STEADY: f64 = 0.2;
 
 /// What the benchmark prints.
 #[derive(Serialize, Debug)]
@@ -64,6 +77,7 @@ struct Report {
     peak_memory_bytes_per_sphere: Option<f64>,
     discharge_rate_kg_s: Option<f64>,
     discharge_halves_kg_s: Option<[f64; 2]>,
+    discharge_steady: Option<bool>,
     beverloo_rate_kg_s: f64,
     bulk_density_kg_m3: f64,
     bed_height_m: f64,
@@ -100,6 +114,17 @@ fn main() -> anyhow::Result<()> {
     }
     if let Some(d) = a.diameter_mm {
         cfg.hopper.diameter = 1e-3 * d;
+    }
+    if let Some(h) = a.height {
+        cfg.hopper.height = h;
+    }
+    for it in [&mut cfg.seed_seed, &mut cfg.seed_steel] {
+        if let Some(m) = a.static_friction {
+            it.static_friction = m;
+        }
+        if let Some(m) = a.rolling_friction {
+            it.rolling_friction = m;
+        }
     }
     let start = Instant::now();
     let mut hopper = Hopper::build(&cfg)?;
@@ -143,6 +168,8 @@ fn main() -> anyhow::Result<()> {
         peak_memory_bytes_per_sphere: peak.map(|p| p as f64 / (a.seeds * spheres) as f64),
         discharge_rate_kg_s: discharge.map(|d| d.rate_kg_s),
         discharge_halves_kg_s: discharge.map(|d| [d.first_half_kg_s, d.second_half_kg_s]),
+        discharge_steady: discharge
+            .map(|d| (d.first_half_kg_s - d.second_half_kg_s).abs() <= STEADY * d.rate_kg_s),
         beverloo_rate_kg_s: hopper.beverloo(bed.bulk_density),
         bulk_density_kg_m3: bed.bulk_density,
         bed_height_m: bed.bed_height,
