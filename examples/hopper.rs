@@ -47,6 +47,12 @@ struct Args {
     /// Cylinder height (m) [default: sized for the seeds].
     #[arg(long)]
     height: Option<f64>,
+    /// Lattice spacing in seed widths [default: 1.5, 1.1 for spheres].
+    #[arg(long)]
+    lattice_spacing: Option<f64>,
+    /// Lattice jitter as a fraction of the spacing [default: 0.05].
+    #[arg(long)]
+    jitter: Option<f64>,
     /// Random seed of the lattice.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -114,6 +120,12 @@ fn main() -> anyhow::Result<()> {
     }
     if let Some(d) = a.diameter_mm {
         cfg.hopper.diameter = 1e-3 * d;
+    }
+    if let Some(x) = a.lattice_spacing {
+        cfg.lattice.spacing = x;
+    }
+    if let Some(x) = a.jitter {
+        cfg.lattice.jitter = x;
     }
     if let Some(h) = a.height {
         cfg.hopper.height = h;
