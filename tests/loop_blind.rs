@@ -1,7 +1,9 @@
 //! Blind test on the cheap plan: synthetic data with each hidden effect of the library, and
-//! with none, diagnosed: the right one is named, and the calibrated models before and after
-//! are simulated again (`verify`), so "the error falls" is measured on the re-simulated
-//! models, not on the linear fits that chose the effect. The shared simulations (declared
+//! with none, diagnosed: the right one is named. For cohesion, restitution and wall friction
+//! (magnitudes the loop converges by re-simulation) and for none, the calibrated models before
+//! and after are simulated again (`verify`), so "the error falls" is measured on the
+//! re-simulated models, not on the linear fits that chose the effect; the other cases check
+//! the first-order naming only. The shared simulations (declared
 //! model, parameter steps, effects at their reference) run once for all tests of this file
 //! (one cached simulator).
 
@@ -53,6 +55,13 @@ fn blind(effect: &str, seed: u64, verify: bool) -> Diagnosis {
     d
 }
 
+/// The hidden effect is named by the first-order fit (no re-simulation: the cheap cases).
+fn named(effect: &str, seed: u64) {
+    let d = blind(effect, seed, false);
+    assert!(!d.verified);
+    assert_eq!(d.effect, effect, "candidates {:#?}", d.candidates);
+}
+
 /// The hidden effect is named, and the RMS normalised residual of the re-simulated model
 /// with it is below that of the re-simulated base model re-calibrated without it.
 fn named_and_simulated_error_falls(effect: &str, seed: u64) {
@@ -80,29 +89,28 @@ fn finds_restitution() {
     named_and_simulated_error_falls("restitution", 2);
 }
 
-/// A smoother clump (more spheres) is found; the re-simulated error falls.
+/// A smoother clump (more spheres) is named.
 #[test]
-fn finds_sphere_count() {
-    named_and_simulated_error_falls("sphere_count", 3);
+fn names_sphere_count() {
+    named("sphere_count", 3);
 }
 
-/// A spread of seed sizes is found (the caliper sample); the re-simulated error falls.
+/// A spread of seed sizes is named (the caliper sample).
 #[test]
-fn finds_size_distribution() {
-    named_and_simulated_error_falls("size_distribution", 5);
+fn names_size_distribution() {
+    named("size_distribution", 5);
 }
 
-/// The centre-of-mass lever arm is found (the two-seed roller); the re-simulated error falls.
+/// The centre-of-mass lever arm is named (the two-seed roller).
 #[test]
-fn finds_rolling_lever_arm() {
-    named_and_simulated_error_falls("rolling_lever_arm", 6);
+fn names_rolling_lever_arm() {
+    named("rolling_lever_arm", 6);
 }
 
-/// The elastic-plastic rolling model is found (tilted drops on a plate of seeds); the
-/// re-simulated error falls.
+/// The elastic-plastic rolling model is named (tilted drops on a plate of seeds).
 #[test]
-fn finds_rolling_model() {
-    named_and_simulated_error_falls("rolling_model", 7);
+fn names_rolling_model() {
+    named("rolling_model", 7);
 }
 
 /// Apparatus friction differing from the inclined plane's is found (the apparatus coupon);

@@ -762,6 +762,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         false => res_before.clone(),
     };
     let error_after = finite_rms(&res_after);
+    let failures = failures_used(sim, data, &[&sens.f0, &res_before, &res_after], &sens);
     Ok(Diagnosis {
         effect: candidates[best].effect.clone(),
         effect_parameters: candidates[best].effect_parameters.clone(),
@@ -783,13 +784,48 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         cache_hits: sim.disk_hits.load(std::sync::atomic::Ordering::SeqCst),
         residuals_before: res_before,
         residuals_after: res_after,
-        failures: sim.failures.lock().unwrap().clone(),
+        failures,
         warnings,
     })
 }
 
 /// Candidates refined by Gauss–Newton besides `none`: the best by first-order BIC that beat it.
 pub const REFINED_CANDIDATES: usize = 3;
+
+/// The simulation failures behind the numbers a diagnosis reports: those of the runs whose
+/// rows are missing from the declared model's predictions, its sensitivities or the residuals
+/// before and after. (A run that fails only in a trial step of the Gauss-Newton refinement
+/// makes that refinement fall back to its first-order fit, with a warning.)
+fn failures_used(
+    sim: &Simulator,
+    data: &MeasuredData,
+    rows: &[&Vec<f64>],
+    sens: &Sensitivities,
+) -> Vec<String> {
+    let columns = rows
+        .iter()
+        .copied()
+        .chain(&sens.jacobian)
+        .chain(&sens.effect_shift);
+    let mut labels: Vec<String> = vec![];
+    for col in columns {
+        for (i, v) in col.iter().enumerate() {
+            if !v.is_finite() {
+                labels.push(data.rows[i].run_key().label());
+            }
+        }
+    }
+    labels.sort();
+    labels.dedup();
+    let all = sim.failures.lock().unwrap();
+    let mut out: Vec<String> = all
+        .iter()
+        .filter(|m| labels.iter().any(|l| m.starts_with(&format!("{l}: "))))
+        .cloned()
+        .collect();
+    out.dedup();
+    out
+}
 
 /// Refine `none` and the `REFINED_CANDIDATES` best candidates that beat it by the margin
 /// (continuous magnitudes and discrepancies; switches and whole-number effects keep their
