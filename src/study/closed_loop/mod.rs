@@ -713,14 +713,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         candidates.push(c);
         fits.push(s);
     }
-    let chi2_none = candidates[0].chi2;
-    for c in candidates.iter_mut() {
-        c.explained = if chi2_none > 0.0 {
-            1.0 - c.chi2 / chi2_none
-        } else {
-            0.0
-        };
-    }
+    set_explained(&mut candidates);
     let mut warnings = warnings;
     if cfg.verify {
         let refined = refine(
@@ -791,6 +784,18 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
 
 /// Candidates refined by Gauss–Newton besides `none`: the best by first-order BIC that beat it.
 pub const REFINED_CANDIDATES: usize = 3;
+
+/// Each candidate's share of `none`'s chi^2 that it explains: 1 - chi2 / chi2_none.
+fn set_explained(candidates: &mut [Candidate]) {
+    let chi2_none = candidates[0].chi2;
+    for c in candidates.iter_mut() {
+        c.explained = if chi2_none > 0.0 {
+            1.0 - c.chi2 / chi2_none
+        } else {
+            0.0
+        };
+    }
+}
 
 /// The simulation failures behind the numbers a diagnosis reports: those of the runs whose
 /// rows are missing from the declared model's predictions, its sensitivities or the residuals
@@ -865,14 +870,7 @@ fn refine(
             )),
         }
     }
-    let chi2_none = candidates[0].chi2;
-    for c in candidates.iter_mut() {
-        c.explained = if chi2_none > 0.0 {
-            1.0 - c.chi2 / chi2_none
-        } else {
-            0.0
-        };
-    }
+    set_explained(candidates);
     warnings
 }
 
