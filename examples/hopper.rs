@@ -106,7 +106,7 @@ fn main() -> anyhow::Result<()> {
             t.max(1)
         }
         None => {
-            clumpdem::sim::run_parallel_loops_here();
+            clumpdem::study::schedule::run_parallel_loops_here();
             rayon::current_num_threads()
         }
     };
