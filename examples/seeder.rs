@@ -60,7 +60,7 @@ fn run_all(configs: &[SeederConfig], out: &Path) -> anyhow::Result<Vec<SeederRes
     let results = clumpdem::study::schedule::runs_at_a_time(configs.len(), 2, |k| {
         let c = &configs[k];
         let dir = out.join(format!("rpm-{}", c.rpm));
-        let r = run_seeder(c, Path::new("assets/seeder"), Some(&dir), &mut |_, _| {});
+        let r = run_seeder(c, &dir.join("meshes"), Some(&dir), &mut |_, _| {});
         if let Ok(r) = &r {
             println!(
                 "  {:>4} rpm: {} seeds at the outlet, {:.1} s simulated in {:.0} s",
@@ -194,7 +194,7 @@ fn write_outputs(results: &[SeederResult], out: &Path) -> anyhow::Result<()> {
     }
     std::fs::write(out.join("sweep.csv"), csv)?;
     println!(
-        "wrote {0}/spacing_histogram.svg, {0}/indices_vs_rpm.svg, {0}/sweep.csv, {0}/rpm-*/result.json, VTK in {0}/rpm-{1}/vtk/ (meshes: assets/seeder/*.stl)",
+        "wrote {0}/spacing_histogram.svg, {0}/indices_vs_rpm.svg, {0}/sweep.csv, {0}/rpm-*/result.json, VTK in {0}/rpm-{1}/vtk/ (meshes: out/seeder/rpm-*/meshes/*.stl)",
         out.display(),
         VTK_RPM
     );
