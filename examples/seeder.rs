@@ -3,13 +3,18 @@
 //! which the ISO 7256-1 indices follow. A sweep over wheel speed (ground drive: the forward
 //! speed scales with the rpm, the nominal spacing stays 120 mm) shows how the indices change.
 //!
-//! Run: `cargo run --release --example seeder` (add `-- --quick` for a short smoke run).
+//! Run: `cargo run --release --example seeder` (add `-- --quick` for a short smoke run, `--rpm N`
+//! for one wheel speed only, `--quiet` to hide the progress bars, which are shown only on a
+//! terminal).
 //! Writes into `out/seeder/`: `rpm-N/result.json`, VTK frames of the 40 rpm run in
 //! `rpm-40/vtk/`, `spacing_histogram.svg`, `indices_vs_rpm.svg`, `sweep.csv`; the meshes go to
 //! `assets/seeder/` as STL and are loaded from there.
 
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use clumpdem::experiments::seeder::{run_seeder, SeederConfig, SeederResult};
 use clumpdem::plot::{Chart, Mark, Style};
@@ -18,7 +23,16 @@ const SWEEP_RPM: [f64; 3] = [25.0, 40.0, 60.0];
 const VTK_RPM: f64 = 40.0;
 
 fn main() -> anyhow::Result<()> {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let sweep: Vec<f64> = match args.iter().position(|a| a == "--rpm") {
+        Some(k) => vec![args
+            .get(k + 1)
+            .and_then(|v| v.parse().ok())
+            .filter(|v: &f64| *v > 0.0)
+            .ok_or_else(|| anyhow::anyhow!("--rpm: a wheel speed > 0 (rpm)"))?],
+        None => SWEEP_RPM.to_vec(),
+    };
     let out = PathBuf::from("out/seeder");
     let base = SeederConfig::default();
     let nominal = base.nominal_spacing();
@@ -31,10 +45,10 @@ fn main() -> anyhow::Result<()> {
     println!(
         "ground drive: nominal spacing {:.0} mm; sweep over {:?} rpm",
         1e3 * nominal,
-        SWEEP_RPM
+        sweep
     );
     let start = Instant::now();
-    let configs: Vec<SeederConfig> = SWEEP_RPM
+    let configs: Vec<SeederConfig> = sweep
         .iter()
         .map(|&rpm| {
             let mut c = base.clone();
@@ -47,7 +61,8 @@ fn main() -> anyhow::Result<()> {
             c
         })
         .collect();
-    let results = run_all(&configs, &out)?;
+    let quiet = args.iter().any(|a| a == "--quiet");
+    let results = run_all(&configs, &out, &bars(&configs, quiet))?;
     let wall = start.elapsed().as_secs_f64();
     print_table(&results);
     println!("sweep wall time {wall:.0} s on 2 threads");
@@ -55,12 +70,45 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Run every config, two at a time (one per core).
-fn run_all(configs: &[SeederConfig], out: &Path) -> anyhow::Result<Vec<SeederResult>> {
+/// One progress bar per run on stderr (simulated time, seeds at the outlet, ETA), hidden when
+/// stderr is not a terminal or with `quiet`.
+fn bars(configs: &[SeederConfig], quiet: bool) -> Vec<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return configs.iter().map(|_| ProgressBar::hidden()).collect();
+    }
+    let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
+    let style = ProgressStyle::with_template("{prefix} [{bar:30}] {msg} (ETA {eta})")
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    configs
+        .iter()
+        .map(|c| {
+            let b = multi.add(ProgressBar::new((1e3 * c.duration) as u64));
+            b.set_style(style.clone());
+            b.set_prefix(format!("{:>3} rpm", c.rpm));
+            b.set_message("waiting");
+            b
+        })
+        .collect()
+}
+
+/// Run every config, two at a time (one per core), each showing its progress on its bar.
+fn run_all(
+    configs: &[SeederConfig],
+    out: &Path,
+    bars: &[ProgressBar],
+) -> anyhow::Result<Vec<SeederResult>> {
     let results = clumpdem::study::schedule::runs_at_a_time(configs.len(), 2, |k| {
-        let c = &configs[k];
+        let (c, bar) = (&configs[k], &bars[k]);
         let dir = out.join(format!("rpm-{}", c.rpm));
-        let r = run_seeder(c, &dir.join("meshes"), Some(&dir), &mut |_, _| {});
+        let mut show = |t: f64, counted: usize| {
+            bar.set_position((1e3 * t) as u64);
+            bar.set_message(format!(
+                "t = {t:.2} s simulated, {counted} seeds at the outlet"
+            ));
+        };
+        let r = run_seeder(c, &dir.join("meshes"), Some(&dir), &mut show);
+        bar.finish_and_clear();
         if let Ok(r) = &r {
             println!(
                 "  {:>4} rpm: {} seeds at the outlet, {:.1} s simulated in {:.0} s",
