@@ -94,19 +94,27 @@ pub fn parse_model(text: &str, fallback_name: &str, density: Option<f64>) -> Res
     };
     let mut spheres = Vec::new();
     let mut flagged = 0usize;
+    let mut rows = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let mut first = true;
-    for (ln, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
+    for record in rows.records() {
+        let record = record.map_err(|e| Error::invalid(format!("not CSV: {e}")))?;
+        let ln = record.position().map_or(0, |p| p.line());
+        let f: Vec<&str> = record.iter().collect();
+        if f.iter().all(|c| c.is_empty()) {
             continue;
         }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
         let is_column_row = first && f[0].parse::<f64>().is_err();
         first = false;
         if is_column_row {
             continue;
         }
-        let bad = |what: &str| Error::invalid(format!("line {}: {what}: `{line}`", ln + 1));
+        let line = f.join(",");
+        let bad = |what: &str| Error::invalid(format!("line {ln}: {what}: `{line}`"));
         if f.len() != 4 && f.len() != 5 {
             return Err(bad("expected x,y,z,r or x,y,z,r,surface"));
         }
