@@ -284,6 +284,24 @@ pub struct LeftDomain {
     pub velocity: [f64; 3],
 }
 
+/// A seed crushed between parts that move against each other and removed
+/// (`ContactOptions::crush_speed`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CrushedSeed {
+    /// Seed id.
+    pub seed: usize,
+    /// Time of removal (end of the step) (s).
+    pub time: f64,
+    /// What it was pressed against: `seed N` or the part's name.
+    pub pressed_by: String,
+    /// Its overlap with that partner when it passed the limit (m).
+    pub overlap: f64,
+    /// Centre of mass when removed (m).
+    pub position: [f64; 3],
+    /// Speed of its centre when removed (m/s).
+    pub speed: f64,
+}
+
 /// Triangles of the closed surface of an axis-aligned box, normals outwards.
 pub fn box_triangles(min: Vec3, max: Vec3) -> Vec<[Vec3; 3]> {
     let c = |i: usize| {
@@ -328,6 +346,7 @@ pub struct Simulation {
     sensors: Vec<Sensor>,
     domain: Domain,
     left: Vec<LeftDomain>,
+    crushed: Vec<CrushedSeed>,
 }
 
 impl Simulation {
@@ -342,6 +361,7 @@ impl Simulation {
             sensors: vec![],
             domain: cfg.domain,
             left: vec![],
+            crushed: vec![],
         })
     }
 
@@ -590,6 +610,9 @@ impl Simulation {
     /// seeds whose centre left the domain.
     pub fn step(&mut self) -> Result<StepStats> {
         let stats = crate::sim::step(&mut self.world, &mut self.factories)?;
+        if let Some(c) = &stats.crushed {
+            self.record_crushed(c);
+        }
         let w = &self.world;
         let snap = SeedSnapshot {
             time: w.time,
@@ -763,6 +786,28 @@ impl Simulation {
     /// Every sensor, in the order added.
     pub fn sensors(&self) -> &[Sensor] {
         &self.sensors
+    }
+
+    /// The seeds crushed between moving parts and removed, in order of removal.
+    pub fn crushed(&self) -> &[CrushedSeed] {
+        &self.crushed
+    }
+
+    fn record_crushed(&mut self, c: &crate::sim::Crushed) {
+        let pressed_by = match c.partner {
+            crate::sim::ContactPartner::Seed(j) => format!("seed {j}"),
+            crate::sim::ContactPartner::Wall(k) => {
+                self.world.walls.as_slice()[k as usize].name.clone()
+            }
+        };
+        self.crushed.push(CrushedSeed {
+            seed: c.body,
+            time: self.world.time,
+            pressed_by,
+            overlap: c.overlap,
+            position: c.position.into(),
+            speed: c.speed,
+        });
     }
 
     /// The seeds removed because they left the domain, in order of removal.

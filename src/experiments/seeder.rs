@@ -171,10 +171,14 @@ impl Default for SeederConfig {
             seed_steel: Interaction::peanut_steel(),
             time_step: TimeStepConfig::default(),
             skin_fraction: 0.5,
-            // the wheel is kinematic: a seed caught between a cell and the seed mass can be
-            // squeezed harder than in a free pile before the jam breaks
+            // the wheel is kinematic (no torque limit): a seed jammed between a rising cell and
+            // seeds wedged across the slot is squeezed until it would break (about 30-40 N at
+            // half a sphere radius of overlap); such a seed, moving slower than 0.6 m/s (1.5 x
+            // the rim speed at 60 rpm), is counted as crushed and removed. A faster one, an
+            // impact, still stops the run.
             contact: ContactOptions {
                 max_overlap_fraction: 0.5,
+                crush_speed: 0.6,
                 ..ContactOptions::default()
             },
             feed_ratio: 1.5,
@@ -649,6 +653,8 @@ pub struct SeederResult {
     pub sim_time_s: f64,
     /// Wall-clock time (s).
     pub wall_time_s: f64,
+    /// Seeds crushed in a jam between the wheel and the seed mass and removed, in order.
+    pub crushed: Vec<crate::api::CrushedSeed>,
 }
 
 /// Run the seeder for `cfg.duration`; meshes go to `mesh_dir`, VTK frames (when
@@ -719,6 +725,7 @@ fn finish(
         created: sim.seeds_created(),
         left_domain: left.len(),
         left_uncounted: left.iter().filter(|l| !counted.contains(&l.seed)).count(),
+        crushed: sim.crushed().to_vec(),
         steps,
         time_step_s: sim.time_step(),
         sim_time_s: sim.time(),

@@ -15,12 +15,49 @@ pub(super) struct Worst {
 }
 
 /// What a body touches.
-#[derive(Clone, Copy, Debug)]
-pub(super) enum Partner {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ContactPartner {
     /// Another seed (its body index).
     Seed(u32),
     /// A wall (its index).
     Wall(u32),
+}
+
+/// The contact loops' name for what a body touches.
+pub(super) use ContactPartner as Partner;
+
+/// A seed crushed between parts that move against each other (`ContactOptions::crush_speed`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crushed {
+    /// Its body index.
+    pub body: usize,
+    /// What it was pressed against when its overlap passed the limit.
+    pub partner: ContactPartner,
+    /// That overlap (m).
+    pub overlap: f64,
+    /// Its centre of mass (m).
+    pub position: Vec3,
+    /// The speed of its centre (m/s).
+    pub speed: f64,
+}
+
+/// When the world's crush rule applies to the contact `w` (its body moves slower than
+/// `crush_speed`): remove the body and say what was crushed.
+pub(super) fn crush(world: &mut World, w: &Worst) -> Option<Crushed> {
+    let i = w.body as usize;
+    let speed = world.bodies.vel[i].norm();
+    if speed >= world.options.crush_speed {
+        return None;
+    }
+    let c = Crushed {
+        body: i,
+        partner: w.partner,
+        overlap: w.delta,
+        position: world.bodies.pos[i],
+        speed,
+    };
+    world.remove_seed(i);
+    Some(c)
 }
 
 /// The blow-up error of a contact deeper than allowed: the step, the body, where it is, how fast

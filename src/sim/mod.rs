@@ -21,7 +21,7 @@ use crate::world::factory::Factory;
 use crate::world::walls::WallState;
 use crate::world::World;
 
-use blowup::{check_finite, too_deep};
+use blowup::{check_finite, crush, too_deep};
 use contact_loop::{each_block, snapshot, Ctx, SNAPS};
 use gather::gather;
 use kick_drift::first_half;
@@ -39,7 +39,11 @@ pub struct StepStats {
     pub max_overlap: f64,
     /// Largest normal force of a single contact (N).
     pub max_normal_force: f64,
+    /// The seed crushed in this step (`ContactOptions::crush_speed`), removed from the world.
+    pub crushed: Option<Crushed>,
 }
+
+pub use blowup::{ContactPartner, Crushed};
 
 /// Advance the world by one step, running `factories` first. Fails with the step, the body
 /// and the cause when the state turns non-finite or an overlap exceeds the allowed fraction.
@@ -99,9 +103,16 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
         wall_contacts: walls.contacts,
         max_overlap: seeds.max_overlap.max(walls.max_overlap),
         max_normal_force: seeds.max_normal_force.max(walls.max_normal_force),
+        crushed: None,
     };
-    if let Some(worst) = seeds.worst.or(walls.worst) {
-        return Err(too_deep(world, &worst));
+    match seeds.worst.or(walls.worst) {
+        None => Ok(stats),
+        Some(worst) => match crush(world, &worst) {
+            Some(c) => Ok(StepStats {
+                crushed: Some(c),
+                ..stats
+            }),
+            None => Err(too_deep(world, &worst)),
+        },
     }
-    Ok(stats)
 }

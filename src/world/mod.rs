@@ -53,6 +53,13 @@ pub struct ContactOptions {
     /// spheres are smaller than a seed's impact overlap, need more: up to 5).
     #[serde(default = "default_max_overlap")]
     pub max_overlap_fraction: f64,
+    /// A seed squeezed beyond `max_overlap_fraction` while its centre moves slower than this
+    /// (m/s) is crushed: removed and reported with the step (`StepStats::crushed`), not a
+    /// blow-up. Meant for machines whose parts move against each other under a prescribed
+    /// motion (a seed caught in a jam would break there); 0 (the default): every such
+    /// overlap stops the run.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub crush_speed: f64,
     /// Skipping seeds at rest (off unless `sleep.speed` > 0).
     #[serde(default)]
     pub sleep: SleepOptions,
@@ -71,6 +78,11 @@ pub struct SleepOptions {
     pub calm_time: f64,
 }
 
+/// True for 0 (fields left out of a written config when off).
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 fn default_max_overlap() -> f64 {
     1.0
 }
@@ -84,6 +96,14 @@ impl ContactOptions {
             0.0,
             5.0,
             false,
+            true,
+        )?;
+        check_range(
+            &field(path, "crush_speed"),
+            self.crush_speed,
+            0.0,
+            10.0,
+            true,
             true,
         )?;
         check_range(
@@ -122,6 +142,7 @@ impl Default for ContactOptions {
             attractive: AttractiveForce::Clamp,
             rolling: RollingOptions::default(),
             max_overlap_fraction: default_max_overlap(),
+            crush_speed: 0.0,
             sleep: SleepOptions::default(),
         }
     }
