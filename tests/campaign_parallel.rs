@@ -1,59 +1,23 @@
 //! Campaigns run one run per process through `clumpdem campaign list | xargs -P 2`, merged:
 //! the calibration chain (the `--demo` analytic response: 105 runs over five stages planned one
 //! after another by `campaign next`) and a sphere-count study on the smoke piles (two runs, one
-//! of them killed mid-run first) give the local command's rows, bit for bit, and its report.
+//! of them killed mid-run first) give the local command's data files byte for byte, and its
+//! report but for the timings.
 
 #[path = "common/campaign.rs"]
 mod helpers;
-use helpers::{clumpdem, fresh, rows_without, sh, totals, BIN, SMOKE};
+use helpers::{
+    assert_same_bytes, clumpdem, fresh, json_without, local_and_planned, markdown_without,
+    run_all_with_xargs, stage_files, totals, BIN, DEMO_REPORT, SMOKE, STUDY_FILES,
+};
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// Run every run left through `list | xargs -P 2`, then `next`, until nothing new is planned;
-/// returns how many rounds it took.
-fn run_all_with_xargs(dir: &Path) -> usize {
-    for round in 1..=20 {
-        sh(&format!(
-            "{BIN} campaign list {} | xargs -P 2 -I CMD sh -c 'CMD > /dev/null'",
-            dir.display()
-        ));
-        let out = clumpdem(&["campaign", "next", dir.to_str().unwrap()]);
-        if !out.contains("planned stage") {
-            return round;
-        }
-    }
-    panic!("the campaign did not finish in 20 rounds");
-}
-
-/// The stage files of a calibration.
-const STAGES: [&str; 4] = [
-    "plackett_burman",
-    "steepest_ascent",
-    "box_behnken",
-    "verification",
-];
-
 #[test]
 fn a_calibration_chain_through_xargs_gives_the_local_result() {
     let root = fresh("campaign-xargs-chain");
-    let (local, dist) = (root.join("local"), root.join("dist"));
-    clumpdem(&[
-        "calibrate",
-        "--demo",
-        "--quiet",
-        "--out",
-        local.to_str().unwrap(),
-    ]);
-    let planned = clumpdem(&[
-        "campaign",
-        "plan",
-        "calibrate",
-        "--demo",
-        "--quiet",
-        "--out",
-        dist.to_str().unwrap(),
-    ]);
+    let (local, dist, planned) = local_and_planned(&root, "calibrate", &["--demo", "--quiet"]);
     assert!(
         planned.contains("planned stage plackett_burman: runs 0-35"),
         "{planned}"
@@ -62,29 +26,11 @@ fn a_calibration_chain_through_xargs_gives_the_local_result() {
     assert_eq!(run_all_with_xargs(&dist), 5);
     let status = clumpdem(&["campaign", "status", dist.to_str().unwrap()]);
     assert_eq!(totals(&status), [105, 0, 0, 0], "{status}");
-    for s in STAGES {
-        let f = format!("{s}.csv");
-        assert_eq!(
-            rows_without(&dist.join(&f), &["wall_time_s"]),
-            rows_without(&local.join(&f), &["wall_time_s"]),
-            "{f}"
-        );
-    }
-    let json = |d: &Path| {
-        let mut v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("calibration.json")).unwrap())
-                .unwrap();
-        for k in ["run_time_s", "wall_time_s"] {
-            v.as_object_mut().unwrap().remove(k);
-        }
-        v
-    };
+    // the stage files byte for byte; the demo's report and figures hold no timing
+    assert_same_bytes(&dist, &local, &stage_files());
+    assert_same_bytes(&dist, &local, &DEMO_REPORT);
+    let json = |d: &Path| json_without(&d.join("calibration.json"), &["run_time_s", "wall_time_s"]);
     assert_eq!(json(&dist), json(&local));
-    // the demo's report holds no timing: the same file
-    assert_eq!(
-        std::fs::read_to_string(dist.join("report.md")).unwrap(),
-        std::fs::read_to_string(local.join("report.md")).unwrap()
-    );
     // planning again adds nothing; another plan in the same folder is refused
     let again = clumpdem(&["campaign", "next", dist.to_str().unwrap()]);
     assert!(!again.contains("planned stage"), "{again}");
@@ -104,25 +50,9 @@ fn a_calibration_chain_through_xargs_gives_the_local_result() {
 #[test]
 fn a_sphere_study_through_xargs_survives_a_killed_run() {
     let root = fresh("campaign-xargs-study");
-    let (local, dist) = (root.join("local"), root.join("dist"));
     let study = ["--config", SMOKE, "--counts", "3,5", "--threads", "1"];
-    clumpdem(
-        &[
-            &["sphere-study"][..],
-            &study,
-            &["--out", local.to_str().unwrap()],
-        ]
-        .concat(),
-    );
+    let (local, dist, _) = local_and_planned(&root, "sphere-study", &study);
     let d = dist.to_str().unwrap();
-    clumpdem(
-        &[
-            &["campaign", "plan", "sphere-study"][..],
-            &study,
-            &["--out", d],
-        ]
-        .concat(),
-    );
     // run 0 killed mid-run: shown running while it runs, missing after, no result left
     let mut child = Command::new(BIN)
         .args(["campaign", "run-one", d, "0"])
@@ -142,15 +72,9 @@ fn a_sphere_study_through_xargs_survives_a_killed_run() {
     assert_eq!(run_all_with_xargs(&dist), 1);
     assert_eq!(totals(&clumpdem(&["campaign", "status", d])), [2, 0, 0, 0]);
     assert_eq!(clumpdem(&["campaign", "list", d]), "");
-    let timing = ["wall_time_s", "run_wall_s"];
-    assert_eq!(
-        rows_without(&dist.join("runs.csv"), &timing),
-        rows_without(&local.join("runs.csv"), &timing)
-    );
-    assert_eq!(
-        rows_without(&dist.join("sphere_study.csv"), &["wall_time_s"]),
-        rows_without(&local.join("sphere_study.csv"), &["wall_time_s"])
-    );
+    assert_same_bytes(&dist, &local, &STUDY_FILES);
+    let md = |d: &Path| markdown_without(&d.join("sphere_study.md"), "wall time per run (s)");
+    assert_eq!(md(&dist), md(&local));
     // a run index outside the plan is refused with the planned range
     let out = Command::new(BIN)
         .args(["campaign", "run-one", d, "7"])
@@ -195,7 +119,7 @@ fn a_calibration_pile_run_alone_equals_the_local_campaigns() {
     child.kill().unwrap();
     child.wait().unwrap();
     let first = |p: &Path| {
-        let rows = rows_without(p, &["wall_time_s"]);
+        let rows = std::fs::read_to_string(p).unwrap();
         let mut l = rows.lines();
         let head = l.next().unwrap().to_string();
         let row = l.find(|r| r.starts_with("1,0,")).unwrap().to_string();

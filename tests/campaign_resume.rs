@@ -85,8 +85,9 @@ fn finish(child: Child, what: &str) -> Output {
     out
 }
 
-/// The rows of `runs.csv` keyed by (run, replicate), without the wall-clock columns
-/// (`run_wall_s`, `wall_time_s`); panics when a pair appears twice.
+/// The rows of `runs.csv` keyed by (run, replicate) (the file holds no wall-clock column: its
+/// wall times are in `runs.timings.csv`, one per row, in the same order); panics when a pair
+/// appears twice.
 fn rows(out: &Path) -> BTreeMap<(u32, u32), Vec<String>> {
     let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     let mut lines = text.lines();
@@ -99,10 +100,8 @@ fn rows(out: &Path) -> BTreeMap<(u32, u32), Vec<String>> {
             "seed",
             "spheres",
             "angle_deg",
-            "run_wall_s",
             "steps",
-            "time_step_s",
-            "wall_time_s"
+            "time_step_s"
         ]
     );
     let mut rows = BTreeMap::new();
@@ -110,14 +109,19 @@ fn rows(out: &Path) -> BTreeMap<(u32, u32), Vec<String>> {
         let cells: Vec<&str> = line.split(',').collect();
         assert_eq!(cells.len(), head.len(), "{line}");
         let key = (cells[0].parse().unwrap(), cells[1].parse().unwrap());
-        let kept = cells
-            .iter()
-            .zip(&head)
-            .filter(|(_, h)| !["run_wall_s", "wall_time_s"].contains(h))
-            .map(|(c, _)| c.to_string())
-            .collect();
+        let kept = cells.iter().map(|c| c.to_string()).collect();
         assert!(rows.insert(key, kept).is_none(), "run {key:?} twice");
     }
+    let timings = std::fs::read_to_string(out.join("runs.timings.csv")).unwrap();
+    let keys: Vec<(u32, u32)> = timings
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[0].parse().unwrap(), c[1].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(keys, rows.keys().copied().collect::<Vec<_>>(), "timings");
     rows
 }
 
@@ -194,6 +198,10 @@ fn killed_study_resumes_to_the_uninterrupted_result() {
     let (got, want) = (rows(&killed), rows(&whole));
     assert_eq!(got.keys().copied().collect::<Vec<_>>(), all_pairs());
     assert_eq!(got, want, "{before} runs were saved before the kill");
+    for f in ["runs.csv", "sphere_study.csv"] {
+        let read = |d: &Path| std::fs::read(d.join(f)).unwrap();
+        assert!(read(&killed) == read(&whole), "{f}: not the same bytes");
+    }
     assert_eq!(summary(&killed), summary(&whole));
     assert!(String::from_utf8_lossy(&resumed.stdout).contains("wrote 2 rows"));
     let _ = std::fs::remove_dir_all(&base);
@@ -248,8 +256,8 @@ fn calibrate_demo(out: &Path) -> Command {
     c
 }
 
-/// The rows of one stage file keyed by (run, replicate), without `wall_time_s`; panics when
-/// a pair appears twice. An absent file has no rows.
+/// The rows of one stage file keyed by (run, replicate), in file order (plan order: by run,
+/// then replicate); panics when a pair appears twice. An absent file has no rows.
 fn stage_rows(out: &Path, stage: &str) -> BTreeMap<(u32, u32), Vec<String>> {
     let Ok(text) = std::fs::read_to_string(out.join(format!("{stage}.csv"))) else {
         return BTreeMap::new();
@@ -257,17 +265,16 @@ fn stage_rows(out: &Path, stage: &str) -> BTreeMap<(u32, u32), Vec<String>> {
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(head[..3], ["run", "replicate", "seed"], "{stage}");
+    assert!(!head.contains(&"wall_time_s"), "{stage}: {head:?}");
     let mut rows = BTreeMap::new();
+    let mut last = None;
     for line in lines {
         let cells: Vec<&str> = line.split(',').collect();
         assert_eq!(cells.len(), head.len(), "{stage}: {line}");
-        let key = (cells[0].parse().unwrap(), cells[1].parse().unwrap());
-        let kept = cells
-            .iter()
-            .zip(&head)
-            .filter(|(_, h)| **h != "wall_time_s")
-            .map(|(c, _)| c.to_string())
-            .collect();
+        let key: (u32, u32) = (cells[0].parse().unwrap(), cells[1].parse().unwrap());
+        assert!(last < Some(key), "{stage}: {key:?} out of plan order");
+        last = Some(key);
+        let kept = cells.iter().map(|c| c.to_string()).collect();
         assert!(
             rows.insert(key, kept).is_none(),
             "{stage}: run {key:?} twice"
@@ -344,6 +351,8 @@ fn killed_calibration_resumes_to_the_uninterrupted_result() {
             "{stage}: {before} runs were saved before the kill"
         );
         total += got.len();
+        let read = |d: &Path| std::fs::read(d.join(format!("{stage}.csv"))).unwrap();
+        assert!(read(&killed) == read(&whole), "{stage}: not the same bytes");
     }
     assert_eq!(total, CALIBRATION_RUNS);
     assert_eq!(calibration_json(&killed), calibration_json(&whole));

@@ -2,14 +2,17 @@
 //! `sbatch` and a node that answers, the tests say so and pass without running):
 //! - a sphere-count study on the smoke piles (4 runs) through `campaign slurm --submit`: one
 //!   array task is cancelled mid-run with `scancel`; Slurm shows the other tasks completed; the
-//!   same command submits only the missing run; the merged rows equal the local study's, each
-//!   run once;
+//!   same command submits only the missing run; the merged data files equal the local study's
+//!   byte for byte, each run once;
 //! - the calibration chain (the `--demo` response) submitted once: each stage's dependent job
 //!   merges, plans the next stage and submits it, and the result is the local one.
 
 #[path = "common/campaign.rs"]
 mod helpers;
-use helpers::{clumpdem, fresh, rows_without, totals, SMOKE};
+use helpers::{
+    assert_same_bytes, clumpdem, fresh, json_without, local_and_planned, markdown_without,
+    stage_files, totals, DEMO_REPORT, SMOKE, STUDY_FILES,
+};
 use std::path::Path;
 use std::process::Command;
 use std::sync::Mutex;
@@ -115,26 +118,10 @@ fn a_study_on_slurm_survives_a_cancelled_task_and_equals_the_local_run() {
     if !cluster_up() {
         return;
     }
-    let root = fresh("campaign-slurm-study");
-    let (local, dist) = (root.join("local"), root.join("slurm-study"));
+    let root = fresh("slurm-study");
     let study = ["--config", SMOKE, "--counts", "3,5", "--replicates", "2"];
-    clumpdem(
-        &[
-            &["sphere-study"][..],
-            &study,
-            &["--out", local.to_str().unwrap()],
-        ]
-        .concat(),
-    );
+    let (local, dist, _) = local_and_planned(&root, "sphere-study", &study);
     let d = dist.to_str().unwrap();
-    clumpdem(
-        &[
-            &["campaign", "plan", "sphere-study"][..],
-            &study,
-            &["--out", d],
-        ]
-        .concat(),
-    );
     let (array, _next) = submit(&dist);
     // cancel the first task seen running, early in its run (a run takes seconds)
     let t0 = Instant::now();
@@ -152,7 +139,7 @@ fn a_study_on_slurm_survives_a_cancelled_task_and_equals_the_local_run() {
         assert!(t0.elapsed() < Duration::from_secs(120), "no task ran");
         std::thread::sleep(Duration::from_millis(100));
     };
-    let name = "clumpdem-slurm-study";
+    let name = "clumpdem-dist"; // the job name: `clumpdem-<folder name>`
     wait_for_queue(name, Duration::from_secs(300));
     let killed_index = killed.rsplit('_').next().unwrap().to_string();
     let states = task_states(&array);
@@ -176,14 +163,11 @@ fn a_study_on_slurm_survives_a_cancelled_task_and_equals_the_local_run() {
     );
     assert_eq!(totals(&clumpdem(&["campaign", "status", d])), [4, 0, 0, 0]);
     // the dependent job merged: every run once, the local values bit for bit
-    let timing = ["wall_time_s", "run_wall_s"];
-    let merged = rows_without(&dist.join("runs.csv"), &timing);
+    let merged = std::fs::read_to_string(dist.join("runs.csv")).unwrap();
     assert_eq!(merged.lines().count(), 5, "{merged}");
-    assert_eq!(merged, rows_without(&local.join("runs.csv"), &timing));
-    assert_eq!(
-        rows_without(&dist.join("sphere_study.csv"), &["wall_time_s"]),
-        rows_without(&local.join("sphere_study.csv"), &["wall_time_s"])
-    );
+    assert_same_bytes(&dist, &local, &STUDY_FILES);
+    let md = |d: &Path| markdown_without(&d.join("sphere_study.md"), "wall time per run (s)");
+    assert_eq!(md(&dist), md(&local));
     std::fs::remove_dir_all(&root).ok();
 }
 
@@ -193,26 +177,10 @@ fn a_calibration_chain_on_slurm_submits_its_stages_itself() {
     if !cluster_up() {
         return;
     }
-    let root = fresh("campaign-slurm-chain");
-    let (local, dist) = (root.join("local"), root.join("slurm-chain"));
+    let root = fresh("slurm-chain");
     let chain = ["--demo", "--quiet", "--bootstrap-draws", "200"];
-    clumpdem(
-        &[
-            &["calibrate"][..],
-            &chain,
-            &["--out", local.to_str().unwrap()],
-        ]
-        .concat(),
-    );
+    let (local, dist, _) = local_and_planned(&root, "calibrate", &chain);
     let d = dist.to_str().unwrap();
-    clumpdem(
-        &[
-            &["campaign", "plan", "calibrate"][..],
-            &chain,
-            &["--out", d],
-        ]
-        .concat(),
-    );
     submit(&dist);
     // five arrays, each followed by its merge/next job, which submits the next
     let t0 = Instant::now();
@@ -224,27 +192,14 @@ fn a_calibration_chain_on_slurm_submits_its_stages_itself() {
         );
         std::thread::sleep(Duration::from_secs(1));
     }
-    wait_for_queue("clumpdem-slurm-chain", Duration::from_secs(60));
+    wait_for_queue("clumpdem-dist", Duration::from_secs(60));
     assert_eq!(
         totals(&clumpdem(&["campaign", "status", d])),
         [105, 0, 0, 0]
     );
-    for s in [
-        "plackett_burman",
-        "steepest_ascent",
-        "box_behnken",
-        "verification",
-    ] {
-        let f = format!("{s}.csv");
-        assert_eq!(
-            rows_without(&dist.join(&f), &["wall_time_s"]),
-            rows_without(&local.join(&f), &["wall_time_s"]),
-            "{f}"
-        );
-    }
-    assert_eq!(
-        std::fs::read_to_string(dist.join("report.md")).unwrap(),
-        std::fs::read_to_string(local.join("report.md")).unwrap()
-    );
+    assert_same_bytes(&dist, &local, &stage_files());
+    assert_same_bytes(&dist, &local, &DEMO_REPORT);
+    let json = |d: &Path| json_without(&d.join("calibration.json"), &["run_time_s", "wall_time_s"]);
+    assert_eq!(json(&dist), json(&local));
     std::fs::remove_dir_all(&root).ok();
 }

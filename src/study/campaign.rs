@@ -1,10 +1,15 @@
 //! Campaigns: every design point run with replicates, a few at a time, each finished run
 //! appended to a CSV at once, resumable after an interruption.
 //!
-//! The CSV has the columns `run, replicate, seed, <factors...>, <responses...>, wall_time_s`,
-//! one row per finished `(run, replicate)`, in completion order, each row written with a single
-//! `write` and flushed. On restart the file is read back: finished pairs are skipped, a
-//! truncated last line (process killed mid-write) is cut off, and rows that do not belong to this
+//! The CSV has the columns `run, replicate, seed, <factors...>, <responses...>`, one row per
+//! finished `(run, replicate)`, in plan order (sorted by run, then replicate), and holds no
+//! wall-clock value: the same campaign gives the same file byte for byte, whatever the order,
+//! the number of threads or processes, or the machines that ran it. The file is written whole
+//! and atomically after each finished run. The wall time of each run goes to the sidecar
+//! `<stem>.timings.csv` (columns `run, replicate, wall_time_s`, same order, written with the
+//! data file; a run with no line there counts 0 s). On restart the file is read back: finished
+//! pairs are skipped, a truncated last line (a row appended by another writer killed mid-write)
+//! is cut off, and rows that do not belong to this
 //! campaign (other columns, other factor values, other seeds, a pair twice) are an error, so a
 //! finished run is never lost or repeated. The seed of a `(run, replicate)` depends only on the
 //! campaign seed, so results do not depend on the order or number of threads.
@@ -102,7 +107,7 @@ pub struct Record {
     pub factors: Vec<f64>,
     /// Response values, in the campaign's order.
     pub responses: Vec<f64>,
-    /// Wall-clock time of the run, s.
+    /// Wall-clock time of the run, s (kept in the timings sidecar, not in the data CSV).
     pub wall_time_s: f64,
 }
 
@@ -168,7 +173,6 @@ fn header(factors: &[String], responses: &[String]) -> Vec<String> {
     let mut h: Vec<String> = ["run", "replicate", "seed"].map(String::from).to_vec();
     h.extend(factors.iter().cloned());
     h.extend(responses.iter().cloned());
-    h.push("wall_time_s".into());
     h
 }
 
@@ -180,8 +184,64 @@ fn record_line(r: &Record) -> String {
         r.seed.to_string(),
     ];
     cells.extend(r.factors.iter().chain(&r.responses).map(|v| format!("{v}")));
-    cells.push(format!("{}", r.wall_time_s));
     cells.join(",") + "\n"
+}
+
+/// The header of a timings sidecar.
+const TIMINGS_HEADER: &str = "run,replicate,wall_time_s";
+
+/// The timings sidecar of a campaign CSV: `<stem>.timings.csv` next to it.
+pub fn timings_path(csv_path: &Path) -> PathBuf {
+    let stem = csv_path
+        .file_stem()
+        .map_or("campaign".into(), |s| s.to_string_lossy().to_string());
+    csv_path.with_file_name(format!("{stem}.timings.csv"))
+}
+
+/// The wall times of a timings sidecar by `(run, replicate)` (a missing file has none).
+fn read_timings(csv_path: &Path) -> Result<BTreeMap<(u32, u32), f64>> {
+    let path = timings_path(csv_path);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
+        Err(e) => return Err(Error::io(&path, e)),
+    };
+    let mut out = BTreeMap::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let c: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed = match c.as_slice() {
+            [run, rep, t] => run
+                .parse::<u32>()
+                .ok()
+                .zip(rep.parse::<u32>().ok())
+                .zip(t.parse::<f64>().ok()),
+            _ => None,
+        };
+        let Some((key, t)) = parsed else {
+            return Err(Error::invalid(format!(
+                "{}: line {}: expected {TIMINGS_HEADER}, got \"{line}\"",
+                path.display(),
+                i + 1
+            )));
+        };
+        out.insert(key, t);
+    }
+    Ok(out)
+}
+
+/// Write a campaign's data CSV (header `head`, rows in plan order) and its timings sidecar,
+/// each whole and atomically.
+fn write_files(csv_path: &Path, head: &[String], records: &[Record]) -> Result<()> {
+    let mut sorted: Vec<&Record> = records.iter().collect();
+    sorted.sort_by_key(|r| (r.run, r.replicate));
+    let mut data = head.join(",") + "\n";
+    let mut times = format!("{TIMINGS_HEADER}\n");
+    for r in sorted {
+        data += &record_line(r);
+        times += &format!("{},{},{}\n", r.run, r.replicate, r.wall_time_s);
+    }
+    crate::output::write_atomic(csv_path, data.as_bytes())?;
+    crate::output::write_atomic(&timings_path(csv_path), times.as_bytes())
 }
 
 /// Check that all points have the same factors and distinct run ids; return the factor names.
@@ -249,6 +309,7 @@ fn read_existing(
         )));
     }
     let nf = points.values().next().map_or(0, |p| p.factors.len());
+    let timings = read_timings(csv_path)?;
     let mut seen = BTreeSet::new();
     let mut out = vec![];
     for (i, line) in lines {
@@ -284,8 +345,8 @@ fn read_existing(
             replicate,
             seed: int(2)?,
             factors: (3..3 + nf).map(num).collect::<Result<_>>()?,
-            responses: (3 + nf..cells.len() - 1).map(num).collect::<Result<_>>()?,
-            wall_time_s: num(cells.len() - 1)?,
+            responses: (3 + nf..cells.len()).map(num).collect::<Result<_>>()?,
+            wall_time_s: timings.get(&(run, replicate)).copied().unwrap_or(0.0),
         };
         let point = points.get(&run).ok_or_else(|| {
             Error::invalid(format!("{at}: run {run} is not a point of this campaign"))
@@ -344,21 +405,15 @@ pub fn read_finished(
     Ok(recs)
 }
 
-/// Write `records` as a whole campaign CSV (the columns a campaign writes, rows sorted by run
-/// and replicate), atomically.
+/// Write `records` as a whole campaign CSV and its timings sidecar (the files a campaign
+/// writes: its columns, rows in plan order), atomically.
 pub fn write_records(
     csv_path: &Path,
     factors: &[String],
     responses: &[String],
     records: &[Record],
 ) -> Result<()> {
-    let mut sorted: Vec<&Record> = records.iter().collect();
-    sorted.sort_by_key(|r| (r.run, r.replicate));
-    let mut text = header(factors, responses).join(",") + "\n";
-    for r in sorted {
-        text += &record_line(r);
-    }
-    crate::output::write_atomic(csv_path, text.as_bytes())
+    write_files(csv_path, &header(factors, responses), records)
 }
 
 /// The progress bar: hidden unless asked for and stderr is a terminal.
@@ -409,8 +464,9 @@ fn sibling(path: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// The files a campaign shares with every process working on it: the CSV; the lock file
-/// `<csv>.lock`, held while the CSV is read, a run claimed or a row appended; and the claims
+/// The files a campaign shares with every process working on it: the CSV and its timings; the
+/// lock file `<csv>.lock`, held while the CSV is read, a run claimed or the files rewritten with
+/// a finished run; and the claims
 /// folder `<csv>.claims`, with one file per run in flight that the process running it holds
 /// locked (the system releases the lock when that process ends, however it ends, so the claim
 /// of a killed process is taken over).
@@ -428,8 +484,6 @@ struct Shared<'a> {
 struct SharedState {
     /// The open lock file.
     lock: File,
-    /// The CSV, opened for appending.
-    csv: File,
     /// This call's claims, open and locked.
     held: BTreeMap<(u32, u32), File>,
     /// Notes for the outcome.
@@ -462,11 +516,6 @@ impl<'a> Shared<'a> {
             .truncate(false)
             .open(&lock_path)
             .map_err(|e| Error::io(&lock_path, e))?;
-        let csv = OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(csv_path)
-            .map_err(|e| Error::io(csv_path, e))?;
         Ok(Shared {
             csv_path,
             claims: sibling(csv_path, ".claims"),
@@ -476,7 +525,6 @@ impl<'a> Shared<'a> {
             config,
             state: Mutex::new(SharedState {
                 lock,
-                csv,
                 held: BTreeMap::new(),
                 notes: vec![],
             }),
@@ -504,16 +552,9 @@ impl<'a> Shared<'a> {
             self.config,
             &mut st.notes,
         )?;
-        let len = st
-            .csv
-            .metadata()
-            .map_err(|e| Error::io(self.csv_path, e))?
-            .len();
-        if len == 0 {
-            st.csv
-                .write_all((self.head.join(",") + "\n").as_bytes())
-                .and_then(|_| st.csv.flush())
-                .map_err(|e| Error::io(self.csv_path, e))?;
+        let empty = std::fs::metadata(self.csv_path).map_or(true, |m| m.len() == 0);
+        if empty {
+            write_files(self.csv_path, &self.head, &[])?;
         }
         Ok(recs)
     }
@@ -585,13 +626,13 @@ impl<'a> Shared<'a> {
         })
     }
 
-    /// Append a finished run to the CSV and drop its claim.
+    /// Rewrite the CSV and its timings with a finished run added (rows in plan order) and drop
+    /// its claim.
     fn finish(&self, rec: &Record) -> Result<()> {
         self.locked(|st| {
-            st.csv
-                .write_all(record_line(rec).as_bytes())
-                .and_then(|_| st.csv.flush())
-                .map_err(|e| Error::io(self.csv_path, e))?;
+            let mut recs = self.read(st)?;
+            recs.push(rec.clone());
+            write_files(self.csv_path, &self.head, &recs)?;
             self.unclaim(st, (rec.run, rec.replicate));
             Ok(())
         })
@@ -1107,7 +1148,8 @@ mod tests {
                 seed,
                 factors: p3.factors.iter().map(|f| f.1).collect(),
                 responses: resp,
-                wall_time_s: 0.5,
+                // a row appended without a timings line counts 0 s
+                wall_time_s: 0.0,
             };
             let mut csv = OpenOptions::new().append(true).open(&path).unwrap();
             csv.write_all(record_line(&rec).as_bytes()).unwrap();

@@ -33,7 +33,9 @@ pub struct SphereStudyRow {
     pub replicates: usize,
     /// Relative error vs the physical 24.57 deg (%).
     pub relative_error_pct: f64,
-    /// Mean wall time of one run (s).
+    /// Mean wall time of one run (s), from the runs' timings: in `sphere_study.md`, not in the
+    /// data file `sphere_study.csv`.
+    #[serde(skip)]
     pub wall_time_s: f64,
     /// Mean steps of one run.
     pub steps: f64,
@@ -45,8 +47,9 @@ pub struct SphereStudyRow {
     pub paper_minutes: Option<f64>,
 }
 
-/// The responses of a run, in the campaign CSV's order.
-pub const RESPONSES: [&str; 4] = ["angle_deg", "run_wall_s", "steps", "time_step_s"];
+/// The responses of a run, in the campaign CSV's order (its wall time is in the timings
+/// sidecar `runs.timings.csv`).
+pub const RESPONSES: [&str; 3] = ["angle_deg", "steps", "time_step_s"];
 
 /// The design points: one per count, run ids from 0.
 pub fn points(counts: &[usize]) -> Vec<Point> {
@@ -81,8 +84,9 @@ pub fn run_config(cfg: &ReposeConfig, p: &Point, seed: u64) -> ReposeConfig {
     c
 }
 
-/// Run the study into `out_dir` (campaign CSV `runs.csv`, resumable, shared by processes
-/// started on the same folder; `sphere_study.csv`, `sphere_study.md`, `sphere_study.svg`).
+/// Run the study into `out_dir` (campaign CSV `runs.csv` with its wall times in
+/// `runs.timings.csv`, resumable, shared by processes started on the same folder;
+/// `sphere_study.csv`, `sphere_study.md` with the mean wall time per run, `sphere_study.svg`).
 /// The counts are spheres per seed of the peanut model, or of the coarse chain when the
 /// config's clump is a chain (`[clump] kind = "chain"`: a cheap study).
 pub fn sphere_study(
@@ -119,12 +123,9 @@ pub fn summarise(
         .iter()
         .enumerate()
         .map(|(k, &n)| {
-            let recs: Vec<&Vec<f64>> = records
-                .iter()
-                .filter(|r| r.run == k as u32)
-                .map(|r| &r.responses)
-                .collect();
-            let col = |j: usize| recs.iter().map(|r| r[j]).collect::<Vec<f64>>();
+            let recs: Vec<&Record> = records.iter().filter(|r| r.run == k as u32).collect();
+            let col = |j: usize| recs.iter().map(|r| r.responses[j]).collect::<Vec<f64>>();
+            let walls: Vec<f64> = recs.iter().map(|r| r.wall_time_s).collect();
             let (angle, sd) = crate::measure::fit::mean_sd(&col(0));
             let mean = |j: usize| crate::measure::fit::mean_sd(&col(j)).0;
             let paper = PAPER_TABLE9.iter().find(|t| t.0 == n);
@@ -134,9 +135,9 @@ pub fn summarise(
                 angle_sd_deg: sd,
                 replicates: recs.len(),
                 relative_error_pct: 100.0 * (angle - PHYSICAL_ANGLE_DEG).abs() / PHYSICAL_ANGLE_DEG,
-                wall_time_s: mean(1),
-                steps: mean(2),
-                time_step_s: mean(3),
+                wall_time_s: crate::measure::fit::mean_sd(&walls).0,
+                steps: mean(1),
+                time_step_s: mean(2),
                 paper_angle_deg: paper.map(|t| t.2),
                 paper_minutes: paper.map(|t| t.1),
             }
