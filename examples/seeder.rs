@@ -5,13 +5,16 @@
 //!
 //! Run: `cargo run --release --example seeder` (add `-- --quick` for a short smoke run).
 //! Writes into `out/seeder/`: `rpm-N/result.json`, VTK frames of the 40 rpm run in
-//! `rpm-40/vtk/`, `spacing_histogram.svg`, `indices_vs_rpm.svg`, `sweep.csv`; the meshes go to
+//! `rpm-40/vtk/`, `spacing_histogram.svg`, `indices_vs_rpm.svg`, `sweep.csv` (its wall times in
+//! `sweep.timings.csv`); the meshes go to
 //! `assets/seeder/` as STL and are loaded from there.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use clumpdem::experiments::seeder::{run_seeder, SeederConfig, SeederResult};
+use clumpdem::experiments::seeder::{
+    run_seeder, sweep_config, sweep_values, write_sweep, SeederConfig, SeederResult, SweepRow,
+};
 use clumpdem::plot::{Chart, Mark, Style};
 
 const SWEEP_RPM: [f64; 3] = [25.0, 40.0, 60.0];
@@ -37,12 +40,8 @@ fn main() -> anyhow::Result<()> {
     let configs: Vec<SeederConfig> = SWEEP_RPM
         .iter()
         .map(|&rpm| {
-            let mut c = base.clone();
-            c.rpm = rpm;
-            c.forward_speed = nominal * c.wheel.cells as f64 * rpm / 60.0;
             // about 60 seeds metered at every speed, after a warm-up of one revolution
-            c.warmup = 0.6 + 60.0 / rpm;
-            c.duration = c.warmup + if quick { 8.0 } else { 60.0 } / c.seed_rate();
+            let mut c = sweep_config(&base, rpm, if quick { 8.0 } else { 60.0 });
             c.vtk_interval = if rpm == VTK_RPM { 0.05 } else { 0.0 };
             c
         })
@@ -174,27 +173,17 @@ fn write_outputs(results: &[SeederResult], out: &Path) -> anyhow::Result<()> {
         .with(series(|r| r.indices.miss, 1, "misses"))
         .with(series(|r| r.indices.precision, 4, "precision"))
         .save(out.join("indices_vs_rpm.svg"))?;
-    let mut csv = String::from(
-        "rpm,forward_speed_m_s,spacings,quality_of_feed,multiple,miss,precision,cv_singles,wall_time_s\n",
-    );
-    for r in results {
-        let i = &r.indices;
-        csv += &format!(
-            "{},{},{},{},{},{},{},{},{}\n",
-            r.rpm,
-            r.forward_speed,
-            i.spacings,
-            i.quality_of_feed,
-            i.multiple,
-            i.miss,
-            i.precision,
-            i.cv_singles,
-            r.wall_time_s
-        );
-    }
-    std::fs::write(out.join("sweep.csv"), csv)?;
+    let rows: Vec<SweepRow> = results
+        .iter()
+        .map(|r| SweepRow {
+            rpm: r.rpm,
+            values: sweep_values(r),
+            wall_time_s: r.wall_time_s,
+        })
+        .collect();
+    write_sweep(out, &rows)?;
     println!(
-        "wrote {0}/spacing_histogram.svg, {0}/indices_vs_rpm.svg, {0}/sweep.csv, {0}/rpm-*/result.json, VTK in {0}/rpm-{1}/vtk/ (meshes: out/seeder/rpm-*/meshes/*.stl)",
+        "wrote {0}/spacing_histogram.svg, {0}/indices_vs_rpm.svg, {0}/sweep.csv (wall times in {0}/sweep.timings.csv), {0}/rpm-*/result.json, VTK in {0}/rpm-{1}/vtk/ (meshes: out/seeder/rpm-*/meshes/*.stl)",
         out.display(),
         VTK_RPM
     );

@@ -8,12 +8,16 @@
 //! calibration's next stage from the merged results; `slurm` writes (and submits) a job array
 //! and a dependent job that merges and submits the next stage.
 
-use super::{calibrate, outln, sphere_study};
+use super::{calibrate, diagnose, outln, sphere_study, ConfigArgs};
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use clumpdem::experiments::seeder::{self, SeederConfig, SweepRow, SWEEP_COLUMNS};
 use clumpdem::study::campaign::{run_seed, Record};
+use clumpdem::study::campaign::{Point, Response};
 use clumpdem::study::chain::{self, PendingRun, Stage, Tally};
-use clumpdem::study::plan::{self, NewRun, PlannedRun, RunOutcome, RunState};
+use clumpdem::study::closed_loop::staged::{self, PlannedSimulation, Replay};
+use clumpdem::study::closed_loop::{cache::fnv1a, MeasuredData, Simulator};
+use clumpdem::study::plan::{self, NewRun, PlannedRun, RunOutcome, RunState, Task};
 use clumpdem::study::sphere_study as study;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -71,6 +75,38 @@ pub enum Kind {
     Calibrate(calibrate::Args),
     /// The sphere-count study (`clumpdem sphere-study`'s arguments).
     SphereStudy(sphere_study::Args),
+    /// A diagnosis (`clumpdem diagnose`'s arguments): its simulations, stage by stage.
+    Diagnose(diagnose::Args),
+    /// The seeder sweep over wheel speed: one run per speed, merged into `sweep.csv`.
+    Seeder(SeederArgs),
+}
+
+/// Arguments of `clumpdem campaign plan seeder`.
+#[derive(clap::Args)]
+pub struct SeederArgs {
+    /// The seeder config (`clumpdem config seeder` prints the defaults); no VTK frames.
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    /// Wheel speeds of the sweep, rpm, comma separated (each a run; ground drive: the forward
+    /// speed keeps the nominal spacing).
+    #[arg(long, value_name = "RPM,RPM,...", value_delimiter = ',', default_value = "25,40,60",
+        value_parser = positive_rpm)]
+    rpm: Vec<f64>,
+    /// Seeds metered per speed after the warm-up of one revolution.
+    #[arg(long, value_name = "N", default_value_t = 60, allow_negative_numbers = true,
+        value_parser = super::at_least::<u32>(1))]
+    seeds: u32,
+    /// Output folder: `sweep.csv`, `sweep.timings.csv`, `rpm-<speed>/` per run.
+    #[arg(long, value_name = "DIR", default_value = "out/seeder-sweep")]
+    out: PathBuf,
+}
+
+/// A wheel speed flag: a number in (0, 1000] rpm.
+fn positive_rpm(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1000.0 => Ok(v),
+        _ => Err("wheel speed (rpm): allowed (0, 1000]".into()),
+    }
 }
 
 /// Parses a campaign's stored arguments.
@@ -136,11 +172,21 @@ fn out_of(kind: &Kind) -> &Path {
     match kind {
         Kind::Calibrate(a) => &a.out,
         Kind::SphereStudy(a) => &a.out,
+        Kind::Diagnose(a) => &a.out,
+        Kind::Seeder(a) => &a.out,
     }
 }
 
+/// The flags whose value is a path.
+macro_rules! PATH_FLAGS {
+    () => {
+        "--out" | "--config" | "--levels" | "--measured"
+    };
+}
+
 /// The arguments after `campaign plan` on this command line, with the values of path flags
-/// (`--out`, `--config`, `--levels`) made absolute, so the plan runs from any folder.
+/// (`--out`, `--config`, `--levels`, `--measured`) made absolute, so the plan runs from any
+/// folder.
 fn stored_args() -> Result<Vec<String>> {
     let argv: Vec<String> = std::env::args().collect();
     let at = argv
@@ -162,11 +208,9 @@ fn stored_args() -> Result<Vec<String>> {
             continue;
         }
         match a.split_once('=') {
-            Some((f @ ("--out" | "--config" | "--levels"), v)) => {
-                out.push(format!("{f}={}", abs(v)?))
-            }
+            Some((f @ PATH_FLAGS!(), v)) => out.push(format!("{f}={}", abs(v)?)),
             _ => {
-                path_next = matches!(a.as_str(), "--out" | "--config" | "--levels");
+                path_next = matches!(a.as_str(), PATH_FLAGS!());
                 out.push(a.clone());
             }
         }
@@ -190,6 +234,8 @@ fn load(dir: &Path) -> Result<Kind> {
     match &mut s.kind {
         Kind::Calibrate(a) => a.out = out,
         Kind::SphereStudy(a) => a.out = out,
+        Kind::Diagnose(a) => a.out = out,
+        Kind::Seeder(a) => a.out = out,
     }
     Ok(s.kind)
 }
@@ -201,7 +247,7 @@ fn plan_cmd(kind: Kind) -> Result<()> {
         args: stored_args()?,
     };
     if args.args.iter().any(|a| a == "--print-config") {
-        bail!("campaign plan: --print-config only prints; run `clumpdem calibrate --print-config` (or sphere-study) instead");
+        bail!("campaign plan: --print-config only prints; run `clumpdem calibrate --print-config` (or sphere-study, diagnose; `clumpdem config seeder`) instead");
     }
     let path = plan_path(&dir);
     match std::fs::read_to_string(&path) {
@@ -240,6 +286,8 @@ fn advance(dir: &Path, plan_next: bool) -> Result<Advance> {
     let state = match load(dir)? {
         Kind::Calibrate(a) => advance_calibration(dir, &a)?,
         Kind::SphereStudy(a) => advance_sphere_study(dir, &a)?,
+        Kind::Diagnose(a) => advance_diagnosis(dir, &a)?,
+        Kind::Seeder(a) => advance_seeder(dir, &a)?,
     };
     let Advance::Pending(new) = &state else {
         return Ok(state);
@@ -269,14 +317,16 @@ fn pending_runs(s: &calibrate::Setup, demo: bool, pending: Vec<PendingRun>) -> R
     pending
         .into_iter()
         .map(|p| {
-            Ok(NewRun {
-                stage: p.stage.name().to_string(),
-                config: s.run_config(demo, p.stage, &p.point, p.seed)?,
-                point: p.point,
-                replicate: p.replicate,
-                seed: p.seed,
-                responses: s.campaign.responses.clone(),
-            })
+            let config = s.run_config(demo, p.stage, &p.point, p.seed)?;
+            let responses = s.campaign.responses.clone();
+            Ok(NewRun::repose(
+                p.stage.name(),
+                p.point,
+                p.replicate,
+                p.seed,
+                responses,
+                config,
+            ))
         })
         .collect()
 }
@@ -321,14 +371,8 @@ fn advance_sphere_study(dir: &Path, a: &sphere_study::Args) -> Result<Advance> {
         .flat_map(|p| (0..replicates).map(move |k| (p.clone(), k)))
         .map(|(p, k)| {
             let seed = run_seed(cc.seed, p.run, k);
-            NewRun {
-                stage: "sphere_study".into(),
-                config: Some(study::run_config(&cfg, &p, seed)),
-                point: p,
-                replicate: k,
-                seed,
-                responses: cc.responses.clone(),
-            }
+            let config = Some(study::run_config(&cfg, &p, seed));
+            NewRun::repose("sphere_study", p, k, seed, cc.responses.clone(), config)
         })
         .collect();
     let runs = plan::read_runs(dir)?;
@@ -347,11 +391,169 @@ fn advance_sphere_study(dir: &Path, a: &sphere_study::Args) -> Result<Advance> {
     Ok(Advance::Complete)
 }
 
+/// The stage of a diagnosis's first simulations.
+const DIAGNOSE_FIRST: &str = "diagnose";
+
+/// A diagnosis's simulation as a planned run of `stage`: run id `k`, its result the
+/// simulator's disk-cache entry (relative to `dir`).
+fn lab_run(
+    sim: &Simulator,
+    dir: &Path,
+    stage: &str,
+    k: usize,
+    s: PlannedSimulation,
+) -> Result<NewRun> {
+    let file = sim
+        .cache_file(&s.model, &s.run)
+        .context("campaign: a diagnosis without a disk cache")?;
+    let rel = file
+        .strip_prefix(dir)
+        .unwrap_or(&file)
+        .display()
+        .to_string();
+    Ok(NewRun {
+        stage: stage.into(),
+        point: Point::new(k as u32, vec![]),
+        replicate: 0,
+        seed: 0,
+        responses: vec![],
+        config: None,
+        task: Some(Task::Lab(s)),
+        result_file: Some(rel),
+    })
+}
+
+/// Whether a diagnosis's planned simulation is in its disk cache.
+fn lab_done(dir: &Path, r: &NewRun) -> bool {
+    r.result_file.as_ref().is_some_and(|f| dir.join(f).exists())
+}
+
+/// Replay a diagnosis on its cached simulations: its report when every simulation it asks for
+/// is finished; else the first stage's simulations left, or the next request's.
+fn advance_diagnosis(dir: &Path, a: &diagnose::Args) -> Result<Advance> {
+    let cfg = diagnose::config(a)?.context("campaign: --print-config in a planned diagnosis")?;
+    let data = MeasuredData::read(&a.measured)?;
+    let sim = diagnose::simulator(&cfg, dir)?;
+    let first = staged::first_simulations(&cfg, &data)?;
+    let mut left = vec![];
+    for (k, s) in first.into_iter().enumerate() {
+        let r = lab_run(&sim, dir, DIAGNOSE_FIRST, k, s)?;
+        if !lab_done(dir, &r) {
+            left.push(r);
+        }
+    }
+    if !left.is_empty() {
+        return Ok(Advance::Pending(left));
+    }
+    match staged::next_simulations(&cfg, diagnose::simulator(&cfg, dir)?, &data)? {
+        Replay::Finished(d) => {
+            diagnose::report(a, &d, &data)?;
+            Ok(Advance::Complete)
+        }
+        Replay::Pending(batch) => {
+            // named by its simulations: the same request is the same stage in every replay
+            let stage = format!("diagnose-{:016x}", fnv1a(&serde_json::to_string(&batch)?));
+            let mut runs = vec![];
+            for (k, s) in batch.into_iter().enumerate() {
+                let r = lab_run(&sim, dir, &stage, k, s)?;
+                if !lab_done(dir, &r) {
+                    runs.push(r);
+                }
+            }
+            Ok(Advance::Pending(runs))
+        }
+    }
+}
+
+/// Make a diagnosis's planned simulation into its disk cache (the diagnosis's lab).
+fn run_lab(kind: &Kind, s: &PlannedSimulation) -> clumpdem::Result<Response> {
+    let Kind::Diagnose(a) = kind else {
+        return Err(clumpdem::Error::invalid(
+            "campaign: a lab simulation planned in a campaign that is not a diagnosis",
+        ));
+    };
+    let cfg = diagnose::config(a)
+        .and_then(|c| c.context("--print-config"))
+        .map_err(|e| clumpdem::Error::invalid(format!("{e:#}")))?;
+    let sim = diagnose::simulator(&cfg, &a.out)
+        .map_err(|e| clumpdem::Error::invalid(format!("{e:#}")))?;
+    sim.simulate_one(&s.model, &s.run)?;
+    Ok(Response::new())
+}
+
+/// The stage of a seeder sweep.
+const SEEDER_STAGE: &str = "seeder";
+
+/// The folder of a seeder run: `rpm-<speed>`.
+fn rpm_dir(dir: &Path, rpm: f64) -> PathBuf {
+    dir.join(format!("rpm-{rpm}"))
+}
+
+/// Make a seeder run: its meshes, `result.json` and side view in `rpm-<speed>/`; the sweep
+/// table's values as responses.
+fn run_seeder(dir: &Path, c: &SeederConfig) -> clumpdem::Result<Response> {
+    let d = rpm_dir(dir, c.rpm);
+    let r = seeder::run_seeder(c, &d.join("meshes"), Some(&d), &mut |_, _| {})?;
+    Ok(SWEEP_COLUMNS
+        .iter()
+        .map(|n| n.to_string())
+        .zip(seeder::sweep_values(&r))
+        .collect())
+}
+
+/// Merge a seeder sweep into `sweep.csv` (the speeds in the order given) once every speed is
+/// finished; else the runs left.
+fn advance_seeder(dir: &Path, a: &SeederArgs) -> Result<Advance> {
+    let base = a.cfg.resolve(&SeederConfig::default(), |c| {
+        c.vtk_interval = 0.0;
+        Ok(())
+    })?;
+    if a.cfg.print(&base)? {
+        bail!("campaign: --print-config in a planned seeder sweep");
+    }
+    let runs = plan::read_runs(dir)?;
+    let mut rows = vec![];
+    let mut left = vec![];
+    for (k, &rpm) in a.rpm.iter().enumerate() {
+        let cfg = seeder::sweep_config(&base, rpm, f64::from(a.seeds));
+        let done = runs
+            .iter()
+            .find(|r| r.stage == SEEDER_STAGE && r.run == k as u32)
+            .map(|r| plan::read_result(dir, r.index))
+            .transpose()?
+            .flatten();
+        match done {
+            Some(res) => rows.push(SweepRow {
+                rpm,
+                values: res.responses.iter().map(|p| p.1).collect(),
+                wall_time_s: res.wall_time_s,
+            }),
+            None => {
+                let point = Point::new(k as u32, vec![("rpm".into(), rpm)]);
+                let names = SWEEP_COLUMNS.iter().map(|s| s.to_string()).collect();
+                left.push(NewRun {
+                    task: Some(Task::Seeder(Box::new(cfg.clone()))),
+                    ..NewRun::repose(SEEDER_STAGE, point, 0, cfg.seed, names, None)
+                })
+            }
+        }
+    }
+    if !left.is_empty() {
+        return Ok(Advance::Pending(left));
+    }
+    seeder::write_sweep(dir, &rows)?;
+    outln!("wrote {} speeds to {}/sweep.csv", rows.len(), dir.display());
+    Ok(Advance::Complete)
+}
+
 /// `campaign run-one`.
 fn run_one(dir: &Path, index: usize) -> Result<()> {
-    let out = plan::run_one(dir, index, |r: &PlannedRun| match &r.config {
-        Some(cfg) => plan::run_planned_repose(r, cfg),
-        None => Ok(calibrate::demo_responses(&r.point(), r.seed)),
+    let kind = load(dir)?;
+    let out = plan::run_one(dir, index, |r: &PlannedRun| match (&r.task, &r.config) {
+        (Some(Task::Lab(s)), _) => run_lab(&kind, s),
+        (Some(Task::Seeder(c)), _) => run_seeder(dir, c),
+        (None, Some(cfg)) => plan::run_planned_repose(r, cfg),
+        (None, None) => Ok(calibrate::demo_responses(&r.point(), r.seed)),
     })?;
     match out {
         RunOutcome::Ran(res) => {
@@ -379,7 +581,7 @@ fn status(dir: &Path) -> Result<()> {
                 stages.len() - 1
             }
         };
-        let k = match plan::state(dir, r.index)? {
+        let k = match plan::run_state(dir, r)? {
             RunState::Done => 0,
             RunState::Running => 1,
             RunState::Failed(m) => {

@@ -1,18 +1,18 @@
 //! `clumpdem diagnose`: calibrate the declared model to measured data, trace the residual to a
 //! missing effect, re-calibrate with it, report before/after.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use super::{outln, ConfigArgs};
 use clumpdem::study::closed_loop::report::write_report;
-use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, MeasuredData, Simulator};
+use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Diagnosis, MeasuredData, Simulator};
 
 /// Arguments of `clumpdem diagnose`.
 #[derive(clap::Args)]
 pub struct Args {
     /// Measured data (long CSV).
     #[arg(long, value_name = "FILE")]
-    measured: PathBuf,
+    pub(crate) measured: PathBuf,
     /// The diagnose config (lab, parameters, effects, bic_margin, verify; default: the cheap
     /// lab, all effects).
     #[command(flatten)]
@@ -20,7 +20,7 @@ pub struct Args {
     /// Report directory (report.md, residuals.svg, diagnosis.json; every finished simulation
     /// in `simulations/`, read back by a re-run).
     #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    pub(crate) out: PathBuf,
     /// Print one JSON object.
     #[arg(long)]
     json: bool,
@@ -40,26 +40,41 @@ pub fn load_config(c: &ConfigArgs) -> anyhow::Result<DiagnoseConfig> {
     c.resolve(&default_config(), |_| Ok(()))
 }
 
-/// Run `clumpdem diagnose`.
-pub fn run(a: Args) -> anyhow::Result<()> {
+/// The diagnosis's resolved config (`None` when `--print-config` printed it).
+pub(crate) fn config(a: &Args) -> anyhow::Result<Option<DiagnoseConfig>> {
     let cfg = a.cfg.resolve(&default_config(), |c| {
         if a.no_verify {
             c.verify = false;
         }
         Ok(())
     })?;
-    if a.cfg.print(&cfg)? {
+    Ok((!a.cfg.print(&cfg)?).then_some(cfg))
+}
+
+/// The simulator of a diagnosis into `out`: the lab, every finished simulation kept in
+/// `out/simulations/`.
+pub(crate) fn simulator(cfg: &DiagnoseConfig, out: &Path) -> anyhow::Result<Simulator> {
+    Ok(Simulator::new(cfg.lab.clone()).with_disk_cache(&out.join("simulations"))?)
+}
+
+/// Run `clumpdem diagnose`.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let Some(cfg) = config(&a)? else {
         return Ok(());
-    }
+    };
     let data = MeasuredData::read(&a.measured)?;
-    let sim = Simulator::new(cfg.lab.clone()).with_disk_cache(&a.out.join("simulations"))?;
-    let d = diagnose(&cfg, &sim, &data)?;
+    let d = diagnose(&cfg, &simulator(&cfg, &a.out)?, &data)?;
+    report(&a, &d, &data)
+}
+
+/// Write the report of a diagnosis into `--out` and print its summary (or its JSON).
+pub(crate) fn report(a: &Args, d: &Diagnosis, data: &MeasuredData) -> anyhow::Result<()> {
     for w in &d.warnings {
         eprintln!("warning: {w}");
     }
-    write_report(&a.out, &d, &data)?;
+    write_report(&a.out, d, data)?;
     if a.json {
-        let mut v = serde_json::to_value(&d)?;
+        let mut v = serde_json::to_value(d)?;
         if let Some(o) = v.as_object_mut() {
             for k in ["residuals_before", "residuals_after"] {
                 o.remove(k);

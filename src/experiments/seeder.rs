@@ -732,6 +732,73 @@ fn finish(
     Ok(result)
 }
 
+/// The config of one wheel speed of a sweep (ground drive): `base` at `rpm`, the forward speed
+/// that keeps the nominal spacing, a warm-up of one revolution and `seeds` seeds metered after
+/// it.
+pub fn sweep_config(base: &SeederConfig, rpm: f64, seeds: f64) -> SeederConfig {
+    let mut c = base.clone();
+    c.rpm = rpm;
+    c.forward_speed = base.nominal_spacing() * c.wheel.cells as f64 * rpm / 60.0;
+    c.warmup = 0.6 + 60.0 / rpm;
+    c.duration = c.warmup + seeds / c.seed_rate();
+    c
+}
+
+/// The columns of the sweep table `sweep.csv` after `rpm` (its wall times are in
+/// `sweep.timings.csv`).
+pub const SWEEP_COLUMNS: [&str; 7] = [
+    "forward_speed_m_s",
+    "spacings",
+    "quality_of_feed",
+    "multiple",
+    "miss",
+    "precision",
+    "cv_singles",
+];
+
+/// The values of a run in the columns [`SWEEP_COLUMNS`].
+pub fn sweep_values(r: &SeederResult) -> Vec<f64> {
+    let i = &r.indices;
+    vec![
+        r.forward_speed,
+        i.spacings as f64,
+        i.quality_of_feed,
+        i.multiple,
+        i.miss,
+        i.precision,
+        i.cv_singles,
+    ]
+}
+
+/// One row of a sweep: the wheel speed, the values of [`SWEEP_COLUMNS`], the run's wall time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRow {
+    /// Wheel speed, rpm.
+    pub rpm: f64,
+    /// Values of [`SWEEP_COLUMNS`], in order.
+    pub values: Vec<f64>,
+    /// Wall-clock time of the run, s.
+    pub wall_time_s: f64,
+}
+
+/// Write `dir/sweep.csv` (`rpm` and [`SWEEP_COLUMNS`], one row per speed in the given order; no
+/// wall-clock value, so the same sweep gives the same bytes) and `dir/sweep.timings.csv`
+/// (`rpm, wall_time_s`).
+pub fn write_sweep(dir: &Path, rows: &[SweepRow]) -> Result<()> {
+    let mut csv = format!("rpm,{}\n", SWEEP_COLUMNS.join(","));
+    let mut times = String::from("rpm,wall_time_s\n");
+    for r in rows {
+        let cells: Vec<String> = std::iter::once(r.rpm)
+            .chain(r.values.iter().copied())
+            .map(|v| format!("{v}"))
+            .collect();
+        csv += &(cells.join(",") + "\n");
+        times += &format!("{},{}\n", r.rpm, r.wall_time_s);
+    }
+    crate::output::write_atomic(&dir.join("sweep.csv"), csv.as_bytes())?;
+    crate::output::write_atomic(&dir.join("sweep.timings.csv"), times.as_bytes())
+}
+
 /// Draw a side view (x right, z up, looking along +y) of the device and the seeds at the
 /// simulation's current time into a PNG of `width` pixels.
 pub fn write_side_view(

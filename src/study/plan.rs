@@ -3,14 +3,18 @@
 //!
 //! The campaign folder `DIR/campaign/` holds `runs/<index>.json`, one planned run each (its
 //! stage, run id, replicate, seed, factor values, response names and the complete repose
-//! config with its seed; JSON, which holds every 64-bit seed), and `results/<index>.toml`, one finished run each, written
-//! atomically by [`run_one`]. A run in flight holds `locks/<index>.lock` locked (the system
+//! config with its seed, or its [`Task`]: a diagnosis's simulation, a seeder run; JSON, which
+//! holds every 64-bit seed), and `results/<index>.toml`, one finished run each, written
+//! atomically by [`run_one`] (a diagnosis's simulation writes its disk-cache entry instead,
+//! the run's `result_file`). A run in flight holds `locks/<index>.lock` locked (the system
 //! releases the lock when its process ends, however it ends); a run that ended in an error
 //! leaves `failed/<index>.txt` with the message. The results merge into the CSV a local campaign
 //! writes ([`stage_records`], [`campaign::write_records`]): same seeds, same values, bit for bit.
 
 use crate::experiments::repose::{load_clump, run_repose, ReposeConfig, ReposeResult};
+use crate::experiments::seeder::SeederConfig;
 use crate::study::campaign::{self, Point, Record, Response};
+use crate::study::closed_loop::staged::PlannedSimulation;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -37,8 +41,26 @@ pub struct PlannedRun {
     pub factors: Vec<(String, f64)>,
     /// Response names, in the stage CSV's column order.
     pub responses: Vec<String>,
-    /// The complete repose config of the run, its seed set (absent: an analytic stand-in).
+    /// The complete repose config of the run, its seed set (absent: an analytic stand-in, or
+    /// the run's `task`).
     pub config: Option<ReposeConfig>,
+    /// A run that is not a repose pile (absent: a repose pile or the analytic stand-in).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<Task>,
+    /// The file the run writes as its result, relative to the output folder (absent:
+    /// `campaign/results/<index>.toml`, written by [`run_one`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub result_file: Option<String>,
+}
+
+/// What a run makes when it is not a repose pile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Task {
+    /// A simulation of a diagnosis; its result is the diagnosis's disk-cache entry.
+    Lab(PlannedSimulation),
+    /// A seeder run with this complete config.
+    Seeder(Box<SeederConfig>),
 }
 
 impl PlannedRun {
@@ -66,8 +88,35 @@ pub struct NewRun {
     pub seed: u64,
     /// Response names.
     pub responses: Vec<String>,
-    /// Complete config (absent: an analytic stand-in).
+    /// Complete config (absent: an analytic stand-in, or the task).
     pub config: Option<ReposeConfig>,
+    /// A run that is not a repose pile.
+    pub task: Option<Task>,
+    /// The file the run writes as its result, relative to the output folder.
+    pub result_file: Option<String>,
+}
+
+impl NewRun {
+    /// A run of `stage` at `point` with a repose config (or none: the analytic stand-in).
+    pub fn repose(
+        stage: &str,
+        point: Point,
+        replicate: u32,
+        seed: u64,
+        responses: Vec<String>,
+        config: Option<ReposeConfig>,
+    ) -> Self {
+        NewRun {
+            stage: stage.into(),
+            point,
+            replicate,
+            seed,
+            responses,
+            config,
+            task: None,
+            result_file: None,
+        }
+    }
 }
 
 /// One finished run, as written by [`run_one`].
@@ -233,6 +282,8 @@ pub fn add_runs(dir: &Path, new: &[NewRun]) -> Result<Vec<usize>> {
                 factors: n.point.factors.clone(),
                 responses: n.responses.clone(),
                 config: n.config.clone(),
+                task: n.task.clone(),
+                result_file: n.result_file.clone(),
             };
             if let Some(old) = by_key.get(&run.key()) {
                 let same = PlannedRun {
@@ -279,6 +330,14 @@ pub fn read_result(dir: &Path, index: usize) -> Result<Option<RunResult>> {
     read_toml(&path).map(Some)
 }
 
+/// Whether the result of `run` is written (its result file, or its `results/` entry).
+fn done(dir: &Path, run: &PlannedRun) -> bool {
+    match &run.result_file {
+        Some(f) => dir.join(f).exists(),
+        None => file(dir, "results", run.index, ".toml").exists(),
+    }
+}
+
 /// Open (creating) the lock file of a run.
 fn open_lock(dir: &Path, index: usize) -> Result<(File, PathBuf)> {
     let path = file(dir, "locks", index, ".lock");
@@ -296,7 +355,13 @@ fn open_lock(dir: &Path, index: usize) -> Result<(File, PathBuf)> {
 
 /// Where run `index` stands.
 pub fn state(dir: &Path, index: usize) -> Result<RunState> {
-    if file(dir, "results", index, ".toml").exists() {
+    run_state(dir, &read_run(dir, index)?)
+}
+
+/// Where a planned run stands.
+pub fn run_state(dir: &Path, run: &PlannedRun) -> Result<RunState> {
+    let index = run.index;
+    if done(dir, run) {
         return Ok(RunState::Done);
     }
     if file(dir, "locks", index, ".lock").exists() {
@@ -316,7 +381,8 @@ pub fn state(dir: &Path, index: usize) -> Result<RunState> {
 
 /// Make run `index` with `simulate` unless it is done or in flight elsewhere: the run is locked
 /// while it runs, its result written atomically (a killed run leaves nothing, and is missing);
-/// an error is recorded in `failed/` and returned.
+/// an error is recorded in `failed/` and returned. A run with a `result_file` writes that file
+/// itself, in `simulate`; the others get `results/<index>.toml`.
 pub fn run_one<F>(dir: &Path, index: usize, simulate: F) -> Result<RunOutcome>
 where
     F: FnOnce(&PlannedRun) -> Result<Response>,
@@ -328,7 +394,7 @@ where
         Err(TryLockError::WouldBlock) => return Ok(RunOutcome::RunningElsewhere),
         Err(TryLockError::Error(e)) => return Err(Error::io(&lock_path, e)),
     }
-    if read_result(dir, index)?.is_some() {
+    if done(dir, &run) {
         return Ok(RunOutcome::AlreadyDone);
     }
     let failed = file(dir, "failed", index, ".txt");
@@ -353,11 +419,13 @@ where
         responses,
         wall_time_s,
     };
-    let path = file(dir, "results", index, ".toml");
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+    if run.result_file.is_none() {
+        let path = file(dir, "results", index, ".toml");
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+        }
+        crate::output::write_atomic(&path, to_toml(&result, &path)?.as_bytes())?;
     }
-    crate::output::write_atomic(&path, to_toml(&result, &path)?.as_bytes())?;
     let _ = std::fs::remove_file(&failed);
     drop(lock);
     Ok(RunOutcome::Ran(result))
@@ -441,10 +509,7 @@ pub fn run_planned_repose(run: &PlannedRun, cfg: &ReposeConfig) -> Result<Respon
 pub fn to_run(dir: &Path) -> Result<Vec<PlannedRun>> {
     let mut out = vec![];
     for r in read_runs(dir)? {
-        if matches!(
-            state(dir, r.index)?,
-            RunState::Missing | RunState::Failed(_)
-        ) {
+        if matches!(run_state(dir, &r)?, RunState::Missing | RunState::Failed(_)) {
             out.push(r);
         }
     }
@@ -491,14 +556,14 @@ mod tests {
     }
 
     fn new_run(run: u32, rep: u32) -> NewRun {
-        NewRun {
-            stage: "s".into(),
-            point: Point::new(run, vec![("E".into(), 0.1 + 0.2)]),
-            replicate: rep,
-            seed: campaign::run_seed(7, run, rep),
-            responses: vec!["y".into()],
-            config: Some(ReposeConfig::quick(10)),
-        }
+        NewRun::repose(
+            "s",
+            Point::new(run, vec![("E".into(), 0.1 + 0.2)]),
+            rep,
+            campaign::run_seed(7, run, rep),
+            vec!["y".into()],
+            Some(ReposeConfig::quick(10)),
+        )
     }
 
     #[test]

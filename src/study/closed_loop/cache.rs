@@ -31,8 +31,8 @@ impl DiskCache {
         Ok(DiskCache { dir: dir.into() })
     }
 
-    /// The file of `key`.
-    fn path(&self, key: &str) -> PathBuf {
+    /// The file of `key` (`<dir>/<hash of the key, 16 hex digits>.json`).
+    pub fn path(&self, key: &str) -> PathBuf {
         self.dir.join(format!("{:016x}.json", fnv1a(key)))
     }
 

@@ -53,7 +53,9 @@ impl Observation {
 }
 
 /// One simulated run: an experiment at its conditions.
-#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[derive(
+    Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize, serde::Deserialize,
+)]
 pub struct RunKey {
     /// Experiment name.
     pub experiment: String,

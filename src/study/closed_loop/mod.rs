@@ -19,6 +19,7 @@ pub mod data;
 pub mod effects;
 pub mod fit;
 pub mod report;
+pub mod staged;
 pub mod synth;
 
 use std::collections::{BTreeMap, HashMap};
@@ -186,6 +187,9 @@ pub struct Simulator {
     pub disk_hits: std::sync::atomic::AtomicUsize,
     /// Runs that failed (label and error), reported as missing observables.
     pub failures: Mutex<Vec<String>>,
+    /// Planning: a request with runs in neither cache simulates nothing and stops the caller
+    /// with a [`staged::Pending`] panic payload ([`staged::next_simulations`] catches it).
+    planning: bool,
 }
 
 impl Simulator {
@@ -199,6 +203,44 @@ impl Simulator {
             simulations: Default::default(),
             disk_hits: Default::default(),
             failures: Mutex::new(vec![]),
+            planning: false,
+        }
+    }
+
+    /// The same simulator in planning mode (see [`staged`]): it only reads its caches.
+    pub fn planning(self) -> Self {
+        Simulator {
+            planning: true,
+            ..self
+        }
+    }
+
+    /// The cache key of `run` under the model whose JSON is `mkey`.
+    fn key(&self, mkey: &str, run: &RunKey) -> String {
+        format!("{}|{mkey}|{}", self.lab_key, run.label())
+    }
+
+    /// The disk-cache file of `run` under `model` (none without a disk cache).
+    pub fn cache_file(&self, model: &LabModel, run: &RunKey) -> Option<std::path::PathBuf> {
+        let mkey = serde_json::to_string(model).expect("model serialises");
+        self.disk.as_ref().map(|d| d.path(&self.key(&mkey, run)))
+    }
+
+    /// Whether `run` under the model whose JSON is `mkey` is in either cache.
+    fn cached(&self, mkey: &str, run: &RunKey) -> bool {
+        let key = self.key(mkey, run);
+        self.cache.lock().unwrap().contains_key(&key)
+            || self.disk.as_ref().is_some_and(|d| d.get(&key).is_some())
+    }
+
+    /// Simulate `run` under `model` into the caches (a cached run is read back); a failed
+    /// simulation is an error naming the run.
+    pub fn simulate_one(&self, model: &LabModel, run: &RunKey) -> Result<BTreeMap<String, f64>> {
+        let before = self.failures.lock().unwrap().len();
+        let v = self.predict(model, std::slice::from_ref(run)).remove(0);
+        match self.failures.lock().unwrap().get(before) {
+            Some(f) => Err(Error::invalid(f.clone())),
+            None => Ok(v),
         }
     }
 
@@ -213,7 +255,7 @@ impl Simulator {
     /// Observables of one run: from memory, from disk, or simulated (and stored in both).
     fn run_cached(&self, mkey: &str, model: &LabModel, run: &RunKey) -> BTreeMap<String, f64> {
         use std::sync::atomic::Ordering::SeqCst;
-        let key = format!("{}|{mkey}|{}", self.lab_key, run.label());
+        let key = self.key(mkey, run);
         if let Some(v) = self.cache.lock().unwrap().get(&key) {
             return v.clone();
         }
@@ -246,6 +288,16 @@ impl Simulator {
     /// Observables of every run under `model` (runs in parallel; a failed run gives none).
     pub fn predict(&self, model: &LabModel, runs: &[RunKey]) -> Vec<BTreeMap<String, f64>> {
         let mkey = serde_json::to_string(model).expect("model serialises");
+        if self.planning && runs.iter().any(|r| !self.cached(&mkey, r)) {
+            let request = runs
+                .iter()
+                .map(|r| staged::PlannedSimulation {
+                    model: model.clone(),
+                    run: r.clone(),
+                })
+                .collect();
+            std::panic::panic_any(staged::Pending(request));
+        }
         runs.par_iter()
             .map(|run| self.run_cached(&mkey, model, run))
             .collect()
