@@ -471,19 +471,19 @@ pub fn stage_records(dir: &Path, runs: &[PlannedRun], stage: &str) -> Result<Vec
     Ok(out)
 }
 
-/// The value of a named response of a repose run: `angle_deg`, `pile_height_m`, `run_wall_s`
-/// (the run's wall time), `steps` or `time_step_s`.
+/// The value of a named response of a repose run: `angle_deg`, `pile_height_m`, `steps` or
+/// `time_step_s` (no wall time: a campaign's data files are the same bytes however it ran; the
+/// wall times go to its timings file).
 pub fn repose_value(r: &ReposeResult, name: &str) -> Result<f64> {
     Ok(match name {
         "angle_deg" => r.angle_deg,
         "pile_height_m" => r.pile_height_m,
-        "run_wall_s" => r.wall_time_s,
         "steps" => r.steps as f64,
         "time_step_s" => r.time_step_s,
         _ => {
             return Err(Error::invalid(format!(
-                "unknown repose response \"{name}\" (angle_deg, pile_height_m, run_wall_s, \
-                 steps, time_step_s)"
+                "unknown repose response \"{name}\" (angle_deg, pile_height_m, steps, \
+                 time_step_s)"
             )))
         }
     })

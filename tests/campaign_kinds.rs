@@ -1,13 +1,19 @@
-//! A diagnosis run as a campaign through `clumpdem campaign list | xargs -P 2`: its simulations
-//! (the cheap lab: the caliper sample and a bonded-seed plate on two surfaces) planned stage
-//! by stage by `campaign next`, each run's result the diagnosis's disk-cache entry; the merge
-//! replays the diagnosis on the cache (no simulation, every run a cache hit) and writes the
-//! local `diagnose`'s diagnosis.json but for its counters. A seeder sweep's plan lists one run
-//! per wheel speed.
+//! The diagnose and seeder campaigns. A diagnosis run as a campaign through `clumpdem campaign
+//! list | xargs -P 2`: its simulations (the cheap lab: the caliper sample and a bonded-seed
+//! plate on two surfaces) planned stage by stage by `campaign next`, each run's result the
+//! diagnosis's disk-cache entry; the merge replays the diagnosis on the cache (no simulation,
+//! every run a cache hit) and writes the local `diagnose`'s diagnosis.json but for its
+//! counters. A seeder sweep (two speeds, two seeds metered each) runs one speed per process and
+//! merges into the sweep table the same sweep run in one process writes, byte for byte.
 
 #[path = "common/campaign.rs"]
 mod helpers;
-use helpers::{clumpdem, fresh, json_without, local_and_planned, run_all_with_xargs, totals};
+use clumpdem::experiments::seeder::{
+    run_seeder, sweep_config, sweep_values, write_sweep, SeederConfig, SweepRow,
+};
+use helpers::{
+    assert_same_bytes, clumpdem, fresh, json_without, local_and_planned, run_all_with_xargs, totals,
+};
 use std::path::Path;
 
 /// The measured data: the caliper sample's length scatter and the sliding angle of a plate of
@@ -100,20 +106,19 @@ fn a_diagnosis_through_xargs_gives_the_local_diagnosis_from_its_cache() {
 }
 
 #[test]
-fn a_seeder_sweep_plans_one_run_per_wheel_speed() {
+fn a_seeder_sweep_runs_one_wheel_speed_per_process_into_the_sweep_table() {
     let root = fresh("campaign-seeder");
     let dir = root.join("sweep");
     let d = dir.to_str().unwrap();
+    // two seeds metered after the warm-up: seconds a speed
     let planned = clumpdem(&[
-        "campaign", "plan", "seeder", "--rpm", "25,40,60", "--seeds", "8", "--out", d,
+        "campaign", "plan", "seeder", "--rpm", "60,90", "--seeds", "2", "--out", d,
     ]);
     assert!(
-        planned.contains("planned stage seeder: runs 0-2"),
+        planned.contains("planned stage seeder: runs 0-1"),
         "{planned}"
     );
-    let list = clumpdem(&["campaign", "list", d]);
-    assert_eq!(list.lines().count(), 3, "{list}");
-    for (k, rpm) in [25.0, 40.0, 60.0].iter().enumerate() {
+    for (k, rpm) in [60.0, 90.0].iter().enumerate() {
         let text = std::fs::read_to_string(dir.join(format!("campaign/runs/{k:05}.json"))).unwrap();
         let run: serde_json::Value = serde_json::from_str(&text).unwrap();
         let cfg = &run["task"]["seeder"];
@@ -123,9 +128,29 @@ fn a_seeder_sweep_plans_one_run_per_wheel_speed() {
     }
     let merged = clumpdem(&["campaign", "merge", d]);
     assert!(
-        merged.contains("3 runs of stage seeder are to be run"),
+        merged.contains("2 runs of stage seeder are to be run"),
         "{merged}"
     );
     assert!(!dir.join("sweep.csv").exists());
+    assert_eq!(run_all_with_xargs(&dir), 1);
+    // the same sweep run here, as the example runs it, gives the same table
+    let want = root.join("local");
+    let rows: Vec<SweepRow> = [60.0, 90.0]
+        .iter()
+        .map(|&rpm| {
+            let base = SeederConfig::default();
+            let c = sweep_config(&base, rpm, 2.0);
+            let r = run_seeder(&c, &want.join(format!("rpm-{rpm}")), None, &mut |_, _| {}).unwrap();
+            SweepRow {
+                rpm,
+                values: sweep_values(&r),
+                wall_time_s: r.wall_time_s,
+            }
+        })
+        .collect();
+    write_sweep(&want, &rows).unwrap();
+    assert_same_bytes(&dir, &want, &["sweep.csv"]);
+    let timings = std::fs::read_to_string(dir.join("sweep.timings.csv")).unwrap();
+    assert_eq!(timings.lines().count(), 3, "{timings}");
     std::fs::remove_dir_all(&root).ok();
 }
