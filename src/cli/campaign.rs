@@ -1,12 +1,13 @@
-//! `clumpdem campaign`: a calibration or sphere-count study as a plan plus results, run one run
-//! per process (a Slurm job array, GNU parallel, `xargs -P`, shells over ssh) and merged into
-//! the files the local command writes, bit for bit the same per-run results.
+//! `clumpdem campaign`: a calibration, a sphere-count study, a diagnosis or a seeder sweep as a
+//! plan plus results, run one run per process (a Slurm job array, GNU parallel, `xargs -P`,
+//! shells over ssh) and merged into the files the local command writes: the data files byte for
+//! byte (their wall times in timings files beside them).
 //!
-//! `plan` writes the runs of a campaign (of a calibration: its first stage) into
+//! `plan` writes the runs of a campaign (of a calibration or a diagnosis: its first stage) into
 //! `<out>/campaign/`; `run-one` makes one; `status` counts them; `list` prints a `run-one`
 //! command per run left; `merge` writes the local command's CSVs and report; `next` plans the
-//! calibration's next stage from the merged results; `slurm` writes (and submits) a job array
-//! and a dependent job that merges and submits the next stage.
+//! next stage of a calibration or a diagnosis from the merged results; `slurm` writes (and
+//! submits) a job array and a dependent job that merges and submits the next stage.
 
 use super::{calibrate, diagnose, outln, sphere_study, ConfigArgs};
 use anyhow::{bail, Context, Result};
@@ -25,8 +26,8 @@ use std::sync::Mutex;
 /// The subcommands of `clumpdem campaign`.
 #[derive(clap::Subcommand)]
 pub enum Command {
-    /// Plan a campaign into the command's --out folder (its first stage, for a calibration):
-    /// `clumpdem campaign plan calibrate --quick --out DIR`.
+    /// Plan a campaign into the command's --out folder (its first stage, for a calibration or a
+    /// diagnosis): `clumpdem campaign plan calibrate --quick --out DIR`.
     Plan {
         /// The campaign: the command and its arguments, as for a local run.
         #[command(subcommand)]
@@ -58,7 +59,7 @@ pub enum Command {
         /// Campaign output folder.
         dir: PathBuf,
     },
-    /// Merge, then plan the calibration's next stage from the merged results.
+    /// Merge, then plan the next stage of a calibration or a diagnosis from the merged results.
     Next {
         /// Campaign output folder.
         dir: PathBuf,
@@ -512,23 +513,19 @@ fn advance_seeder(dir: &Path, a: &SeederArgs) -> Result<Advance> {
         bail!("campaign: --print-config in a planned seeder sweep");
     }
     let runs = plan::read_runs(dir)?;
+    // the finished runs, their responses checked against the plan
+    let records = plan::stage_records(dir, &runs, SEEDER_STAGE)?;
     let mut rows = vec![];
     let mut left = vec![];
     for (k, &rpm) in a.rpm.iter().enumerate() {
-        let cfg = seeder::sweep_config(&base, rpm, f64::from(a.seeds));
-        let done = runs
-            .iter()
-            .find(|r| r.stage == SEEDER_STAGE && r.run == k as u32)
-            .map(|r| plan::read_result(dir, r.index))
-            .transpose()?
-            .flatten();
-        match done {
-            Some(res) => rows.push(SweepRow {
+        match records.iter().find(|r| r.run == k as u32) {
+            Some(r) => rows.push(SweepRow {
                 rpm,
-                values: res.responses.iter().map(|p| p.1).collect(),
-                wall_time_s: res.wall_time_s,
+                values: r.responses.clone(),
+                wall_time_s: r.wall_time_s,
             }),
             None => {
+                let cfg = seeder::sweep_config(&base, rpm, f64::from(a.seeds));
                 let point = Point::new(k as u32, vec![("rpm".into(), rpm)]);
                 let names = SWEEP_COLUMNS.iter().map(|s| s.to_string()).collect();
                 left.push(NewRun {

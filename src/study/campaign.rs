@@ -931,7 +931,8 @@ mod tests {
 
     #[test]
     fn failure_then_resume_equals_uninterrupted() {
-        let reference = run_campaign(&points(), &config(2), &tmp("ref"), sim).unwrap();
+        let ref_path = tmp("ref");
+        let reference = run_campaign(&points(), &config(2), &ref_path, sim).unwrap();
         assert!(reference.complete && reference.ran == 15);
         let path = tmp("fail");
         let count = AtomicUsize::new(0);
@@ -955,6 +956,13 @@ mod tests {
         assert_eq!(resumed.ran, 15 - saved);
         assert_each_once(&path);
         assert_eq!(strip_time(&resumed.records), strip_time(&reference.records));
+        // the same bytes, rows in plan order; the wall times beside them, same rows
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            std::fs::read(&ref_path).unwrap()
+        );
+        assert_eq!(pairs_in_file(&path), pairs_in_file(&timings_path(&path)));
+        assert!(timings_path(&path).ends_with("runs.timings.csv"));
         // a third call has nothing to do
         let again = run_campaign(&points(), &config(1), &path, |_, _, _| {
             panic!("must not run")
@@ -1074,7 +1082,8 @@ mod tests {
 
     #[test]
     fn two_campaigns_on_one_file_share_the_runs() {
-        let reference = run_campaign(&points(), &config(1), &tmp("share-ref"), sim).unwrap();
+        let ref_path = tmp("share-ref");
+        let reference = run_campaign(&points(), &config(1), &ref_path, sim).unwrap();
         let path = tmp("share");
         let (a, b) = std::thread::scope(|s| {
             let a = s.spawn(|| run_campaign(&points(), &config(2), &path, slow_sim));
@@ -1087,6 +1096,10 @@ mod tests {
         assert_eq!((a.resumed, b.resumed), (15 - a.ran, 15 - b.ran));
         assert_eq!(strip_time(&a.records), strip_time(&reference.records));
         assert_eq!(strip_time(&b.records), strip_time(&reference.records));
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            std::fs::read(&ref_path).unwrap()
+        );
         // the claims folder is gone, the lock file stays (it is never in the way)
         assert!(!sibling(&path, ".claims").exists());
         assert!(sibling(&path, ".lock").exists());

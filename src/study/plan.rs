@@ -609,6 +609,33 @@ mod tests {
     }
 
     #[test]
+    fn a_run_with_a_result_file_is_done_once_it_wrote_that_file() {
+        let dir = tmp("result-file");
+        let run = NewRun {
+            responses: vec![],
+            config: None,
+            result_file: Some("simulations/0123.json".into()),
+            ..new_run(1, 0)
+        };
+        assert_eq!(add_runs(&dir, &[run]).unwrap(), [0]);
+        assert_eq!(state(&dir, 0).unwrap(), RunState::Missing);
+        let write = |_: &PlannedRun| {
+            std::fs::create_dir_all(dir.join("simulations")).unwrap();
+            std::fs::write(dir.join("simulations/0123.json"), "{}").unwrap();
+            Ok(Response::new())
+        };
+        assert!(matches!(
+            run_one(&dir, 0, write).unwrap(),
+            RunOutcome::Ran(_)
+        ));
+        assert_eq!(state(&dir, 0).unwrap(), RunState::Done);
+        assert!(!file(&dir, "results", 0, ".toml").exists());
+        assert_eq!(run_one(&dir, 0, write).unwrap(), RunOutcome::AlreadyDone);
+        assert!(to_run(&dir).unwrap().is_empty());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn index_lists() {
         assert_eq!(index_ranges(&[0, 1, 2, 3, 7, 9, 10]), "0-3,7,9-10");
         assert_eq!(index_ranges(&[5]), "5");
