@@ -733,8 +733,8 @@ fn finish(
 }
 
 /// The config of one wheel speed of a sweep (ground drive): `base` at `rpm`, the forward speed
-/// that keeps the nominal spacing, a warm-up of one revolution and `seeds` seeds metered after
-/// it.
+/// that keeps the nominal spacing, a warm-up of 0.6 s plus one revolution and `seeds` seeds
+/// metered after it.
 pub fn sweep_config(base: &SeederConfig, rpm: f64, seeds: f64) -> SeederConfig {
     let mut c = base.clone();
     c.rpm = rpm;
