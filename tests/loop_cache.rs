@@ -25,6 +25,7 @@ fn row(
             .unit
             .into(),
         uncertainty: Some(u),
+        method: None,
     }
 }
 

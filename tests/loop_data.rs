@@ -107,3 +107,70 @@ fn too_few_observations_refused_up_front() {
     let t9 = DiagnoseConfig::from_toml(&preset).unwrap();
     assert!(t9.parameters.is_empty() && t9.effects == ["rolling_lever_arm"]);
 }
+
+/// The `method` column: each observable by its named method (empty: the config's default,
+/// else the observable's own default); unknown names are errors naming file, row, column and
+/// the allowed names.
+#[test]
+fn the_method_column_picks_how_the_model_measures() {
+    use std::collections::BTreeMap;
+    let text = "experiment,replicate,observable,value,unit,method
+repose,1,angle_of_repose,30.1,deg,cone_fit
+repose,1,angle_of_repose,29.5,deg,
+repose,1,pile_base_radius,0.04,m,r95_centres
+repose,1,pile_height,0.02,m,
+";
+    let d = MeasuredData::parse(text, "methods.csv").unwrap();
+    let keys: Vec<String> = d.rows.iter().map(|r| r.prediction_key()).collect();
+    assert_eq!(
+        keys,
+        [
+            "angle_of_repose@cone_fit",
+            "angle_of_repose",
+            "pile_base_radius@r95_centres",
+            "pile_height"
+        ]
+    );
+    assert_eq!(
+        MeasuredData::parse(&d.to_csv(), "again.csv").unwrap().rows,
+        d.rows
+    );
+    let defaults = BTreeMap::from([("angle_of_repose".to_string(), "frontal_photo".to_string())]);
+    let with = d.with_methods(&defaults).unwrap();
+    assert_eq!(with.rows[0].prediction_key(), "angle_of_repose@cone_fit");
+    assert_eq!(
+        with.rows[1].prediction_key(),
+        "angle_of_repose@frontal_photo"
+    );
+    let bad = text.replace("cone_fit", "laser");
+    let e = MeasuredData::parse(&bad, "methods.csv")
+        .unwrap_err()
+        .to_string();
+    for want in [
+        "methods.csv",
+        "row 2, column `method`",
+        "`laser`",
+        "silhouette_fit, frontal_photo, cone_fit",
+    ] {
+        assert!(e.contains(want), "{e} (wanted {want})");
+    }
+    let e = text.replace("0.02,m,", "0.02,m,cone_fit");
+    let e = MeasuredData::parse(&e, "methods.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("row 5, column `method`") && e.contains("one method"),
+        "{e}"
+    );
+    let e = d
+        .with_methods(&BTreeMap::from([(
+            "pile_base_radius".to_string(),
+            "x".to_string(),
+        )]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("methods.pile_base_radius") && e.contains("r95_centres"),
+        "{e}"
+    );
+}

@@ -38,6 +38,7 @@ fn an_offset_in_one_observable_is_named_a_discrepancy() {
                     observable: name.clone(),
                     value: value + shift,
                     uncertainty: Some(0.15),
+                    method: None,
                 });
             }
         }

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::{outln, ConfigArgs};
-use clumpdem::study::closed_loop::report::write_report;
+use clumpdem::study::closed_loop::report::{next_test_sentence, write_report};
 use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, MeasuredData, Simulator};
 
 /// Arguments of `clumpdem diagnose`.
@@ -58,6 +58,15 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         eprintln!("warning: {w}");
     }
     write_report(&a.out, &d, &data)?;
+    if let Some(t) = d.next_tests.first() {
+        eprintln!("{}", next_test_sentence(&d, t));
+    }
+    for r in &d.not_explained {
+        eprintln!(
+            "not explained by any candidate: row {} {} {} ({:+.2} sigma)",
+            r.row, r.run, r.observable, r.residual_sigma
+        );
+    }
     if a.json {
         let mut v = serde_json::to_value(&d)?;
         if let Some(o) = v.as_object_mut() {

@@ -318,6 +318,9 @@ pub struct ReposeResult {
     pub pile_height_m: f64,
     /// Pile base radius (m).
     pub pile_base_radius_m: f64,
+    /// Horizontal radius about the pile axis that holds 95 % of the seed centres (m).
+    #[serde(default)]
+    pub pile_r95_centres_m: f64,
     /// Seeds created.
     pub seeds: usize,
     /// Seeds that left the plate.
@@ -475,6 +478,20 @@ pub fn pile_spheres(w: &World) -> Vec<PileSphere> {
         .collect()
 }
 
+/// The horizontal distance from `axis` (x, y in m) within which a share `q` of the seed
+/// centres lie (m; 0 without seeds).
+pub fn centre_radius_quantile(w: &World, axis: [f64; 2], q: f64) -> f64 {
+    let mut d: Vec<f64> = w
+        .alive_seeds()
+        .map(|i| (w.bodies.pos[i].x - axis[0]).hypot(w.bodies.pos[i].y - axis[1]))
+        .collect();
+    d.sort_by(f64::total_cmp);
+    match d.len() {
+        0 => 0.0,
+        n => d[((q * n as f64).ceil() as usize).clamp(1, n) - 1],
+    }
+}
+
 /// Run the experiment; writes VTK frames, `series.csv`, `pile.png`, `result.json` (with the
 /// provenance) and `config.toml` into `out_dir` when given. `progress` is called at every check.
 pub fn run_repose(
@@ -610,6 +627,7 @@ pub fn run_repose_mixed(
         surface_angle_deg: m.surface.angle_deg,
         pile_height_m: m.pile_height_m,
         pile_base_radius_m: m.pile_base_radius_m,
+        pile_r95_centres_m: centre_radius_quantile(&w, m.axis_xy_m, 0.95),
         seeds: factories[0].created,
         seeds_lost: lost,
         steps: w.steps,

@@ -125,6 +125,88 @@ pub fn observable(name: &str) -> Result<&'static ObservableSpec> {
     })
 }
 
+/// One way a lab measures an observable: the data declare it (`method` column), the model
+/// computes the same quantity the same way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MethodSpec {
+    /// The observable.
+    pub observable: &'static str,
+    /// Method name as written in the data.
+    pub name: &'static str,
+    /// The method when the data name none.
+    pub default: bool,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+/// Every documented measurement method (an observable not listed has one, unnamed, method).
+pub const METHODS: &[MethodSpec] = &[
+    MethodSpec {
+        observable: "angle_of_repose",
+        name: "silhouette_fit",
+        default: true,
+        doc: "a line fitted to each flank of the top boundary of an orthographic silhouette, \
+              mean over the `measure.azimuths` views (8, spread over 180 deg) and both flanks",
+    },
+    MethodSpec {
+        observable: "angle_of_repose",
+        name: "frontal_photo",
+        default: false,
+        doc: "the same fit on one frontal silhouette (the first view only, both flanks)",
+    },
+    MethodSpec {
+        observable: "angle_of_repose",
+        name: "cone_fit",
+        default: false,
+        doc: "a line h(rho) fitted to the height map of the pile's free surface against the \
+              distance from the axis, mean over the azimuthal sectors",
+    },
+    MethodSpec {
+        observable: "pile_base_radius",
+        name: "silhouette_foot",
+        default: true,
+        doc: "where the flank lines of the silhouettes meet the plate: mean axis-to-toe distance",
+    },
+    MethodSpec {
+        observable: "pile_base_radius",
+        name: "r95_centres",
+        default: false,
+        doc: "the horizontal radius about the pile axis that holds 95 % of the seed centres",
+    },
+];
+
+/// The key under which a lab run reports `observable` measured by `method` (the observable's
+/// name for its default method, `observable@method` for another); unknown methods are errors
+/// that list the allowed names.
+pub fn method_key(observable: &str, method: Option<&str>) -> Result<String> {
+    let allowed: Vec<&MethodSpec> = METHODS
+        .iter()
+        .filter(|m| m.observable == observable)
+        .collect();
+    match method {
+        None => Ok(observable.to_string()),
+        Some(name) => match allowed.iter().find(|m| m.name == name) {
+            Some(m) if m.default => Ok(observable.to_string()),
+            Some(m) => Ok(format!("{observable}@{}", m.name)),
+            None => {
+                let names: Vec<&str> = allowed.iter().map(|m| m.name).collect();
+                Err(Error::invalid(format!(
+                    "unknown method `{name}` for `{observable}` (allowed: {})",
+                    match names.is_empty() {
+                        true => "none: it has one method; leave the cell empty".to_string(),
+                        false => names.join(", "),
+                    }
+                )))
+            }
+        },
+    }
+}
+
+/// Whether a lab run's key is an observable by its default method (not `observable@method`).
+pub fn is_default_key(key: &str) -> bool {
+    !key.contains('@')
+}
+
 /// The experiment names, in report order.
 pub const EXPERIMENTS: &[&str] = &[
     "repose",

@@ -88,15 +88,25 @@ impl ReposeLabConfig {
         Ok(cfg)
     }
 
-    /// Run: `angle_of_repose` (deg), `pile_height` (m), `pile_base_radius` (m), `seeds_lost`.
+    /// Run: `angle_of_repose` (deg), `pile_height` (m), `pile_base_radius` (m), `seeds_lost`,
+    /// and the same pile measured by the other methods of [`super::METHODS`]
+    /// (`angle_of_repose@frontal_photo`, `angle_of_repose@cone_fit`,
+    /// `pile_base_radius@r95_centres`).
     pub fn run(&self, c: &Conditions, model: &LabModel) -> Result<BTreeMap<String, f64>> {
         let cfg = self.config(c, model)?;
         let clumps = model_with_spheres(model, c)?.clumps()?;
-        let (r, _) = run_repose_mixed(&cfg, &clumps, None, &mut |_| {})?;
+        let (r, m) = run_repose_mixed(&cfg, &clumps, None, &mut |_| {})?;
+        let frontal = m.views.first().map_or(f64::NAN, |v| v.angle_deg);
         Ok(BTreeMap::from([
             ("angle_of_repose".to_string(), r.angle_deg),
+            ("angle_of_repose@frontal_photo".to_string(), frontal),
+            ("angle_of_repose@cone_fit".to_string(), r.surface_angle_deg),
             ("pile_height".to_string(), r.pile_height_m),
             ("pile_base_radius".to_string(), r.pile_base_radius_m),
+            (
+                "pile_base_radius@r95_centres".to_string(),
+                r.pile_r95_centres_m,
+            ),
             ("seeds_lost".to_string(), r.seeds_lost as f64),
         ]))
     }

@@ -3,15 +3,17 @@
 //! Columns: `experiment`, one column per condition named after its config field with the SI
 //! unit in the name (`cylinder_diameter_m`, `lift_speed_m_s`, `seeds`, `spheres`, `surface`,
 //! `drop_height_m`, `rotation_speed_rad_s`, `tilt_rate_deg_s`, ...), `replicate`, `observable`,
-//! `value`, `unit`, and optionally `uncertainty` (one standard deviation, in `unit`). An empty
-//! condition cell means "as the config has it". Observable names and units are fixed
+//! `value`, `unit`, and optionally `uncertainty` (one standard deviation, in `unit`) and
+//! `method` (how the observable was measured: [`crate::experiments::lab::METHODS`]; empty: the
+//! diagnose config's `[methods]`, else the observable's default). An empty condition cell
+//! means "as the config has it". Observable names and units are fixed
 //! ([`crate::experiments::lab::OBSERVABLES`]). Lines starting with `#` are comments.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::experiments::lab::{observable, Conditions};
+use crate::experiments::lab::{method_key, observable, Conditions};
 
 /// The fixed columns (every other column is a condition).
 pub const FIXED_COLUMNS: &[&str] = &[
@@ -21,6 +23,7 @@ pub const FIXED_COLUMNS: &[&str] = &[
     "value",
     "unit",
     "uncertainty",
+    "method",
 ];
 
 /// One observation.
@@ -40,6 +43,8 @@ pub struct Observation {
     pub unit: String,
     /// One standard deviation of the measurement (in `unit`), if known.
     pub uncertainty: Option<f64>,
+    /// How it was measured (None: the observable's default method).
+    pub method: Option<String>,
 }
 
 impl Observation {
@@ -49,6 +54,13 @@ impl Observation {
             experiment: self.experiment.clone(),
             conditions: self.conditions.clone(),
         }
+    }
+
+    /// The key of the lab run's output that this observation is compared with: the
+    /// observable by its method ([`method_key`]; a method checked when read).
+    pub fn prediction_key(&self) -> String {
+        method_key(&self.observable, self.method.as_deref())
+            .unwrap_or_else(|_| self.observable.clone())
     }
 }
 
@@ -129,6 +141,7 @@ impl MeasuredData {
             need("unit")?,
         );
         let iunc = col("uncertainty");
+        let imethod = col("method");
         let conds: Vec<(usize, String)> = header
             .iter()
             .enumerate()
@@ -177,6 +190,11 @@ impl MeasuredData {
                 Some(_) => Some(num(iunc.unwrap(), "uncertainty")?).filter(|u| *u > 0.0),
                 None => None,
             };
+            let method = imethod.map(cell).filter(|s| !s.is_empty());
+            if let Some(m) = &method {
+                method_key(&name, Some(m))
+                    .map_err(|e| Error::invalid(format!("{}: {e}", at("method"))))?;
+            }
             let conditions: BTreeMap<String, String> = conds
                 .iter()
                 .map(|(i, h)| (h.clone(), cell(*i)))
@@ -190,6 +208,7 @@ impl MeasuredData {
                 value,
                 unit,
                 uncertainty,
+                method,
             });
         }
         if rows.is_empty() {
@@ -199,6 +218,21 @@ impl MeasuredData {
             condition_names: conds.into_iter().map(|c| c.1).collect(),
             rows,
         })
+    }
+
+    /// The data with every row that names no method given the method `defaults` has for its
+    /// observable (observable name to method name); an unknown method is an error naming
+    /// `methods.<observable>` and the allowed names.
+    pub fn with_methods(&self, defaults: &BTreeMap<String, String>) -> Result<Self> {
+        for (obs, m) in defaults {
+            observable(obs).map_err(|e| Error::invalid(format!("methods: {e}")))?;
+            method_key(obs, Some(m)).map_err(|e| Error::invalid(format!("methods.{obs}: {e}")))?;
+        }
+        let mut out = self.clone();
+        for r in out.rows.iter_mut().filter(|r| r.method.is_none()) {
+            r.method = defaults.get(&r.observable).cloned();
+        }
+        Ok(out)
     }
 
     /// Write as CSV (condition columns: every condition any row uses, sorted).
@@ -214,7 +248,7 @@ impl MeasuredData {
         for n in &names {
             out += &format!(",{n}");
         }
-        out += ",replicate,observable,value,unit,uncertainty\n";
+        out += ",replicate,observable,value,unit,uncertainty,method\n";
         for r in &self.rows {
             out += &r.experiment;
             for n in &names {
@@ -222,8 +256,12 @@ impl MeasuredData {
             }
             let u = r.uncertainty.map_or(String::new(), |u| format!("{u:.6e}"));
             out += &format!(
-                ",{},{},{:.6e},{},{u}\n",
-                r.replicate, r.observable, r.value, r.unit
+                ",{},{},{:.6e},{},{u},{}\n",
+                r.replicate,
+                r.observable,
+                r.value,
+                r.unit,
+                r.method.as_deref().unwrap_or("")
             );
         }
         out

@@ -18,6 +18,7 @@ pub mod converge;
 pub mod data;
 pub mod effects;
 pub mod fit;
+pub mod next_test;
 pub mod report;
 pub mod synth;
 
@@ -28,7 +29,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{check_positive, Error, Result};
-use crate::experiments::lab::{observable, LabConfig, LabModel};
+use crate::experiments::lab::{is_default_key, observable, LabConfig, LabModel};
 pub use cache::DiskCache;
 pub use data::{MeasuredData, Observation, RunKey};
 pub use effects::{apply, effect, for_model, EffectSpec, EffectValue, ModelEffect, EFFECTS};
@@ -93,6 +94,11 @@ pub struct DiagnoseConfig {
     /// RMS of normalised residuals above which the residual after the chosen candidate is
     /// reported as not explained by any candidate.
     pub unexplained_error: f64,
+    /// How each observable was measured when the data's `method` cell is empty (observable
+    /// to method name, e.g. `angle_of_repose = "cone_fit"`; not listed: its default method).
+    pub methods: BTreeMap<String, String>,
+    /// The experiments the next test is chosen from (empty: every experiment of the lab).
+    pub next_test_experiments: Vec<String>,
 }
 
 impl Default for DiagnoseConfig {
@@ -113,6 +119,8 @@ impl Default for DiagnoseConfig {
             bic_margin: 2.0,
             verify: true,
             unexplained_error: 2.0,
+            methods: BTreeMap::new(),
+            next_test_experiments: vec![],
         }
     }
 }
@@ -150,6 +158,8 @@ impl DiagnoseConfig {
             }
         }
         crate::error::check_non_negative("bic_margin", self.bic_margin)?;
+        MeasuredData::default().with_methods(&self.methods)?;
+        next_test::proposals(&self.lab, &self.next_test_experiments)?;
         self.candidate_effects().map(|_| ())
     }
 
@@ -171,6 +181,10 @@ impl DiagnoseConfig {
         Ok((kept, warnings))
     }
 }
+
+/// The version of the set of observables and methods a lab run reports (part of the cache
+/// key: a cache written before a method was added is not read back).
+pub const MEASUREMENT_SET: &str = "methods-1";
 
 /// Runs the lab with a cache: one simulation per (model, run), reused within a process and,
 /// with a [`DiskCache`], across processes.
@@ -213,7 +227,7 @@ impl Simulator {
     /// Observables of one run: from memory, from disk, or simulated (and stored in both).
     fn run_cached(&self, mkey: &str, model: &LabModel, run: &RunKey) -> BTreeMap<String, f64> {
         use std::sync::atomic::Ordering::SeqCst;
-        let key = format!("{}|{mkey}|{}", self.lab_key, run.label());
+        let key = format!("{}|{mkey}|{}|{MEASUREMENT_SET}", self.lab_key, run.label());
         if let Some(v) = self.cache.lock().unwrap().get(&key) {
             return v.clone();
         }
@@ -259,7 +273,7 @@ impl Simulator {
             .iter()
             .map(|r| {
                 let k = runs.binary_search(&r.run_key()).expect("run of the data");
-                out[k].get(&r.observable).copied().unwrap_or(f64::NAN)
+                out[k].get(&r.prediction_key()).copied().unwrap_or(f64::NAN)
             })
             .collect()
     }
@@ -436,6 +450,23 @@ pub struct Alternative {
     pub explained: f64,
 }
 
+/// An observation that no candidate explains: its normalised residual stays beyond
+/// `unexplained_error` after every candidate's first-order fit, and no candidate changes it
+/// by more than half.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NotExplained {
+    /// Row of the data (1 = first observation).
+    pub row: usize,
+    /// Run label (experiment and conditions).
+    pub run: String,
+    /// Observable.
+    pub observable: String,
+    /// How it was measured (empty: the default method).
+    pub method: String,
+    /// Its normalised residual under the calibrated base model (sigma).
+    pub residual_sigma: f64,
+}
+
 /// The outcome of a diagnosis: what `diagnose --json` prints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Diagnosis {
@@ -453,6 +484,11 @@ pub struct Diagnosis {
     pub unexplained: bool,
     /// Candidates within the BIC margin of the chosen one: the data cannot tell them apart.
     pub indistinguishable: Vec<Alternative>,
+    /// When some are indistinguishable: the tests that would best separate them per unit of
+    /// lab effort, best first (at most [`next_test::NEXT_TESTS`]).
+    pub next_tests: Vec<next_test::NextTest>,
+    /// Observations whose residual no candidate moves (left out of the candidates' scores).
+    pub not_explained: Vec<NotExplained>,
     /// RMS of normalised residuals of the calibrated base model.
     pub error_before: f64,
     /// RMS of normalised residuals of the re-calibrated model with the effect.
@@ -582,7 +618,7 @@ pub fn identifiability(
     let out = sim.predict(&cfg.lab.model, runs);
     let mut rows = vec![];
     for (run, obs) in runs.iter().zip(out) {
-        for (name, value) in obs {
+        for (name, value) in obs.into_iter().filter(|(k, _)| is_default_key(k)) {
             let spec = observable(&name)?;
             rows.push(Observation {
                 experiment: run.experiment.clone(),
@@ -592,6 +628,7 @@ pub fn identifiability(
                 value,
                 unit: spec.unit.into(),
                 uncertainty: None,
+                method: None,
             });
         }
     }
@@ -656,6 +693,7 @@ impl Identifiability {
 /// Diagnose `data`: calibrate, score each candidate effect, pick, re-calibrate, report.
 pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> Result<Diagnosis> {
     cfg.validate()?;
+    let data = &data.with_methods(&cfg.methods)?;
     enough_observations(data.rows.len(), cfg.parameters.len())?;
     let sens = sensitivities(cfg, sim, data)?;
     let sigma = sigmas(data)?;
@@ -668,53 +706,33 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         })
         .collect();
     enough_observations(usable.len(), cfg.parameters.len())?;
-    let runs = data.runs();
-    let group: Vec<usize> = usable
+    let (library, mut warnings) = cfg.candidate_effects()?;
+    let (first, first_fits) = score_candidates(cfg, &sens, &sigma, data, &usable, &library)?;
+    let stuck = stuck_rows(&first_fits, cfg.unexplained_error);
+    let not_explained: Vec<NotExplained> = stuck
         .iter()
-        .map(|&i| runs.binary_search(&data.rows[i].run_key()).unwrap())
+        .map(|&j| not_explained_row(data, usable[j], first_fits[0].residuals[j]))
         .collect();
-    let z: Vec<f64> = usable
-        .iter()
-        .map(|&i| (data.rows[i].value - sens.f0[i]) / sigma[i])
-        .collect();
-    let norm = |col: &[f64]| -> Vec<f64> { usable.iter().map(|&i| col[i] / sigma[i]).collect() };
-    let base_cols: Vec<Vec<f64>> = sens.jacobian.iter().map(|c| norm(c)).collect();
-    let m0 = &cfg.lab.model;
-    let (library, warnings) = cfg.candidate_effects()?;
-    let none = for_model("none", m0)?;
-    let mut candidates = vec![];
-    let mut fits = vec![];
-    let n = usable.len();
-    for (k, spec) in std::iter::once(&none).chain(&library).enumerate() {
-        let shift = (k > 0).then(|| norm(&sens.effect_shift[k - 1]));
-        let problem = effect_problem(cfg, spec, &z, &base_cols, shift, &group)?;
-        let (mut c, s) = score(
-            cfg,
-            spec.name,
-            &problem,
-            usize::from(k > 0 && spec.switch),
-            n,
-        )?;
-        if k > 0 {
-            let a = s.beta.get(cfg.parameters.len()).copied().unwrap_or(1.0);
-            c.effect_parameters
-                .insert(spec.parameter.to_string(), spec.value_at(a));
+    let keep_all = stuck.is_empty() || usable.len() - stuck.len() < cfg.parameters.len() + 2;
+    let (usable, (mut candidates, fits)) = match keep_all {
+        true => (usable, (first, first_fits)),
+        false => {
+            let kept: Vec<usize> = (0..usable.len())
+                .filter(|j| !stuck.contains(j))
+                .map(|j| usable[j])
+                .collect();
+            let scored = score_candidates(cfg, &sens, &sigma, data, &kept, &library)?;
+            (kept, scored)
         }
-        c.description = spec.doc.clone();
-        candidates.push(c);
-        fits.push(s);
-    }
-    let rows: Vec<&Observation> = usable.iter().map(|&i| &data.rows[i]).collect();
-    let f0: Vec<f64> = usable.iter().map(|&i| sens.f0[i]).collect();
-    let sig: Vec<f64> = usable.iter().map(|&i| sigma[i]).collect();
-    let base = effect_problem(cfg, &none, &z, &base_cols, None, &group)?;
-    for (d, column) in discrepancies(&rows, &f0, &sig) {
-        let (c, s) = score_discrepancy(cfg, &base, d, column)?;
-        candidates.push(c);
-        fits.push(s);
+    };
+    if keep_all && !stuck.is_empty() {
+        warnings.push(format!(
+            "{} observations are not explained by any candidate and are kept in the scores \
+             (too few would be left without them)",
+            stuck.len()
+        ));
     }
     set_explained(&mut candidates);
-    let mut warnings = warnings;
     if cfg.verify {
         let refined = refine(
             cfg,
@@ -729,6 +747,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         warnings.extend(refined);
     }
     let chosen = choose(&candidates, cfg.bic_margin);
+    let m0 = &cfg.lab.model;
     let linear = |s: &fit::Solution| -> Vec<f64> {
         let mut r = vec![f64::NAN; n_all];
         for (j, &i) in usable.iter().enumerate() {
@@ -756,6 +775,23 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     };
     let error_after = finite_rms(&res_after);
     let failures = failures_used(sim, data, &[&sens.f0, &res_before, &res_after], &sens);
+    let alternatives = indistinguishable(&candidates, best, cfg.bic_margin);
+    let next_tests = match alternatives.is_empty() {
+        true => vec![],
+        false => {
+            let rest = next_test::remaining(&candidates, &candidates[best].effect, &alternatives);
+            match next_test::next_tests(cfg, sim, &rest) {
+                Ok(mut t) => {
+                    t.truncate(next_test::NEXT_TESTS);
+                    t
+                }
+                Err(e) => {
+                    warnings.push(format!("no next test: {e}"));
+                    vec![]
+                }
+            }
+        }
+    };
     Ok(Diagnosis {
         effect: candidates[best].effect.clone(),
         effect_parameters: candidates[best].effect_parameters.clone(),
@@ -763,7 +799,9 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         reason: v.reason,
         rejected: v.rejected,
         unexplained: v.unexplained,
-        indistinguishable: indistinguishable(&candidates, best, cfg.bic_margin),
+        indistinguishable: alternatives,
+        next_tests,
+        not_explained,
         error_before,
         error_after,
         held_out_error_before: candidates[0].held_out_error,
@@ -780,6 +818,89 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         failures,
         warnings,
     })
+}
+
+/// Score `none`, every library effect and every discrepancy on the rows `usable` of `data`
+/// (first-order, from the shared simulations `sens`); candidates and their fits, `none` first.
+fn score_candidates(
+    cfg: &DiagnoseConfig,
+    sens: &Sensitivities,
+    sigma: &[f64],
+    data: &MeasuredData,
+    usable: &[usize],
+    library: &[ModelEffect],
+) -> Result<(Vec<Candidate>, Vec<fit::Solution>)> {
+    let runs = data.runs();
+    let group: Vec<usize> = usable
+        .iter()
+        .map(|&i| runs.binary_search(&data.rows[i].run_key()).unwrap())
+        .collect();
+    let z: Vec<f64> = usable
+        .iter()
+        .map(|&i| (data.rows[i].value - sens.f0[i]) / sigma[i])
+        .collect();
+    let norm = |col: &[f64]| -> Vec<f64> { usable.iter().map(|&i| col[i] / sigma[i]).collect() };
+    let base_cols: Vec<Vec<f64>> = sens.jacobian.iter().map(|c| norm(c)).collect();
+    let m0 = &cfg.lab.model;
+    let none = for_model("none", m0)?;
+    let mut candidates = vec![];
+    let mut fits = vec![];
+    let n = usable.len();
+    for (k, spec) in std::iter::once(&none).chain(library).enumerate() {
+        let shift = (k > 0).then(|| norm(&sens.effect_shift[k - 1]));
+        let problem = effect_problem(cfg, spec, &z, &base_cols, shift, &group)?;
+        let (mut c, s) = score(
+            cfg,
+            spec.name,
+            &problem,
+            usize::from(k > 0 && spec.switch),
+            n,
+        )?;
+        if k > 0 {
+            let a = s.beta.get(cfg.parameters.len()).copied().unwrap_or(1.0);
+            c.effect_parameters
+                .insert(spec.parameter.to_string(), spec.value_at(a));
+        }
+        c.description = spec.doc.clone();
+        candidates.push(c);
+        fits.push(s);
+    }
+    let rows: Vec<&Observation> = usable.iter().map(|&i| &data.rows[i]).collect();
+    let f0: Vec<f64> = usable.iter().map(|&i| sens.f0[i]).collect();
+    let sig: Vec<f64> = usable.iter().map(|&i| sigma[i]).collect();
+    let base = effect_problem(cfg, &none, &z, &base_cols, None, &group)?;
+    for (d, column) in discrepancies(&rows, &f0, &sig) {
+        let (c, s) = score_discrepancy(cfg, &base, d, column)?;
+        candidates.push(c);
+        fits.push(s);
+    }
+    Ok((candidates, fits))
+}
+
+/// Positions (in the fitted rows) whose normalised residual stays beyond `threshold` after
+/// every candidate's fit and moves by no more than half under any of them.
+fn stuck_rows(fits: &[fit::Solution], threshold: f64) -> Vec<usize> {
+    let r0 = &fits[0].residuals;
+    (0..r0.len())
+        .filter(|&j| {
+            fits.iter().all(|f| {
+                let r = f.residuals[j];
+                r.abs() > threshold && (r - r0[j]).abs() <= 0.5 * r0[j].abs()
+            })
+        })
+        .collect()
+}
+
+/// The record of data row `i` that no candidate explains, with its residual.
+fn not_explained_row(data: &MeasuredData, i: usize, residual_sigma: f64) -> NotExplained {
+    let r = &data.rows[i];
+    NotExplained {
+        row: i + 1,
+        run: r.run_key().label(),
+        observable: r.observable.clone(),
+        method: r.method.clone().unwrap_or_default(),
+        residual_sigma,
+    }
 }
 
 /// Candidates refined by Gauss–Newton besides `none`: the best by first-order BIC that beat it.
@@ -1019,7 +1140,7 @@ fn finite_rms(v: &[f64]) -> f64 {
 }
 
 /// The declared model with a candidate's base parameters and physical effect.
-fn model_of(m0: &LabModel, c: &Candidate) -> Result<LabModel> {
+pub fn model_of(m0: &LabModel, c: &Candidate) -> Result<LabModel> {
     let mut m = m0.clone();
     for (name, v) in &c.base_parameters {
         m = base_set(&m, name, *v)?;
@@ -1271,6 +1392,7 @@ mod tests {
             value: 0.0,
             unit: "1".into(),
             uncertainty: None,
+            method: None,
         };
         let rows = [
             row("rebound_height_ratio"),
@@ -1289,6 +1411,26 @@ mod tests {
         assert!(close(&d[1].1, [20.0, 0.0, 20.0]), "{:?}", d[1].1);
         let same = discrepancies(&refs, &[0.2, 9.0, 0.2], &[0.01, 0.3, 0.02]);
         assert_eq!(same.len(), 1, "equal predictions: an offset only");
+    }
+
+    #[test]
+    fn a_residual_that_no_candidate_moves_is_not_explained() {
+        let fit = |r: Vec<f64>| fit::Solution {
+            beta: vec![],
+            chi2: r.iter().map(|x| x * x).sum(),
+            residuals: r.clone(),
+            held_out: r,
+        };
+        // row 0 stays at ~3 sigma, row 1 is explained by the second candidate, row 2 is small
+        let fits = [
+            fit(vec![3.0, 3.0, 0.5]),
+            fit(vec![2.9, 0.4, 0.5]),
+            fit(vec![3.2, 2.8, 0.1]),
+        ];
+        assert_eq!(stuck_rows(&fits, 2.0), vec![0]);
+        // moved by more than half by a candidate (still beyond 2): not reported
+        let moved = [fit(vec![5.0]), fit(vec![2.4])];
+        assert_eq!(stuck_rows(&moved, 2.0), Vec::<usize>::new());
     }
 
     #[test]

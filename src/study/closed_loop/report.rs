@@ -131,10 +131,55 @@ fn verdict_lines(d: &Diagnosis) -> String {
             others.join(", ")
         );
     }
+    if let Some(t) = d.next_tests.first() {
+        let _ = writeln!(s, "{}\n", next_test_sentence(d, t));
+        s += "## Next tests\n\n";
+        s += &super::next_test::to_markdown(&d.next_tests);
+        s += "\n";
+    }
+    if !d.not_explained.is_empty() {
+        s += "## Not explained by any candidate\n\nLeft out of the candidates' scores:\n\n\
+              | row | run | observable | method | residual (sigma) |\n|---|---|---|---|---|\n";
+        for r in &d.not_explained {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {:+.2} |",
+                r.row,
+                r.run,
+                r.observable,
+                if r.method.is_empty() {
+                    "default"
+                } else {
+                    &r.method
+                },
+                r.residual_sigma
+            );
+        }
+        s += "\n";
+    }
     for w in &d.warnings {
         let _ = writeln!(s, "Warning: {w}.\n");
     }
     s
+}
+
+/// "cannot tell X from Y with these data; next test: ..." for the first next test.
+pub fn next_test_sentence(d: &Diagnosis, t: &super::next_test::NextTest) -> String {
+    let others: Vec<String> = d
+        .indistinguishable
+        .iter()
+        .map(|a| format!("`{}`", a.effect))
+        .collect();
+    format!(
+        "cannot tell `{}` from {} with these data; next test: {} (separates them by {:.1} \
+         sigma at effort {}, {:.2} sigma per unit effort)",
+        d.effect,
+        others.join(", "),
+        t.label(),
+        t.separation_sigma,
+        t.effort,
+        t.separation_per_effort
+    )
 }
 
 /// Write `report.md`, `residuals.svg` and `diagnosis.json` into `dir`.

@@ -13,7 +13,7 @@ use super::data::{MeasuredData, Observation, RunKey};
 use super::effects::{apply, effect, for_model, EFFECTS};
 use super::{base_get, base_set, Simulator};
 use crate::error::Result;
-use crate::experiments::lab::{observable, Conditions, LabModel};
+use crate::experiments::lab::{is_default_key, observable, Conditions, LabModel};
 
 /// The runs of an experiment plan.
 pub fn plan(name: &str) -> Result<Vec<RunKey>> {
@@ -103,6 +103,8 @@ pub struct SynthConfig {
     pub noise: f64,
     /// Replicates per run (different random seeds of the truth).
     pub replicates: u32,
+    /// The effect's magnitude (None: drawn at random within its range for the model).
+    pub magnitude: Option<f64>,
 }
 
 impl SynthConfig {
@@ -116,6 +118,7 @@ impl SynthConfig {
             ],
             noise: 0.5,
             replicates: 1,
+            magnitude: None,
         }
     }
 }
@@ -136,10 +139,11 @@ pub fn draw_truth(cfg: &SynthConfig, effect_name: &str, seed: u64) -> Result<(Tr
         base.insert(p.clone(), v);
     }
     let mut parameters = BTreeMap::new();
-    let v = match spec.integer {
-        true => rng.gen_range(spec.range.0 as i64..=spec.range.1 as i64) as f64,
-        false if spec.range.0 < spec.range.1 => rng.gen_range(spec.range.0..=spec.range.1),
-        false => spec.range.0,
+    let v = match (cfg.magnitude, spec.integer) {
+        (Some(v), _) => v,
+        (None, true) => rng.gen_range(spec.range.0 as i64..=spec.range.1 as i64) as f64,
+        (None, false) if spec.range.0 < spec.range.1 => rng.gen_range(spec.range.0..=spec.range.1),
+        (None, false) => spec.range.0,
     };
     if name != "none" {
         parameters.insert(spec.parameter.to_string(), v);
@@ -177,10 +181,10 @@ pub fn synth(
         let out = sim.predict(&m, runs);
         for (run, obs) in runs.iter().zip(out) {
             for (name, value) in obs {
-                let spec = observable(&name)?;
-                if name == "seeds_lost" {
+                if name == "seeds_lost" || !is_default_key(&name) {
                     continue;
                 }
+                let spec = observable(&name)?;
                 let u = cfg.noise * spec.model_scatter;
                 rows.push(Observation {
                     experiment: run.experiment.clone(),
@@ -190,6 +194,7 @@ pub fn synth(
                     value: value + u * normal(&mut rng),
                     unit: spec.unit.into(),
                     uncertainty: Some(u),
+                    method: None,
                 });
             }
         }

@@ -1,0 +1,150 @@
+//! Blind test with a user's own seed: a 7-sphere bent chain written to a clump file, seeds of
+//! several sizes (size SD 5 %), repose piles only (2 cylinder diameters x 2 lift speeds x 2
+//! replicates of the truth), cohesion hidden at a known magnitude. The loop names cohesion
+//! (or lists it among the candidates it cannot tell apart, with a next test that the truth's
+//! own result at that test decides for cohesion) and converges its magnitude within 15 %.
+
+use clumpdem::clump::build::MASS_COLUMNS;
+use clumpdem::clump::mass::principal_model;
+use clumpdem::clump::{write_model, ClumpSphere, MassBasis};
+use clumpdem::experiments::lab::observable;
+use clumpdem::study::closed_loop::data::RunKey;
+use clumpdem::study::closed_loop::next_test::{predictions, remaining};
+use clumpdem::study::closed_loop::synth::{draw_truth, synth, SynthConfig};
+use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Simulator};
+
+/// The hidden cohesion (J/m^3) and the tolerance on its converged magnitude.
+const COHESION: f64 = 1.5e4;
+const TOLERANCE: f64 = 0.15;
+
+/// Seven spheres on an arc bent 25 deg end to end: a kernel 17 mm long, 7.6 mm thick.
+fn bent_chain() -> Vec<ClumpSphere> {
+    (0..7)
+        .map(|k| {
+            let t = (k as f64 - 3.0) / 3.0;
+            let phi = t * 12.5f64.to_radians();
+            let rho = 0.03;
+            ClumpSphere {
+                center: [rho * phi.sin(), 0.0, rho * (phi.cos() - 1.0)],
+                radius: 3.8e-3 * (1.0 - 0.25 * t * t),
+                surface: true,
+            }
+        })
+        .collect()
+}
+
+fn runs() -> Vec<RunKey> {
+    let mut out = vec![];
+    for d in ["0.04", "0.05"] {
+        for v in ["0.1", "0.2"] {
+            out.push(RunKey {
+                experiment: "repose".into(),
+                conditions: [
+                    ("cylinder_diameter_m".to_string(), d.to_string()),
+                    ("lift_speed_m_s".to_string(), v.to_string()),
+                ]
+                .into(),
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
+    let dir = std::env::temp_dir().join(format!("clumpdem-own-seed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bent7.csv");
+    let (clump, _) = principal_model(
+        "bent7",
+        &bent_chain(),
+        MassBasis::Density(1390.0),
+        MASS_COLUMNS,
+    )
+    .unwrap();
+    write_model(&path, &clump, &[]).unwrap();
+    let toml = format!(
+        "effects = [\"cohesion\", \"wall_friction\", \"size_distribution\", \"rolling_lever_arm\"]\n\
+         next_test_experiments = [\"repose\", \"drop\", \"inclined_sliding\", \"inclined_rolling\"]\n\
+         [lab.model]\nsize_sd = 0.05\nseed = {{ kind = \"file\", path = {:?} }}\n\
+         [lab.repose.base]\nseeds = 40\n",
+        path.display().to_string()
+    );
+    let cfg = DiagnoseConfig::from_toml(&toml).unwrap();
+    assert_eq!(cfg.lab.model.seed_clump().unwrap().spheres.len(), 7);
+    let sim = Simulator::new(cfg.lab.clone());
+    let synth_cfg = SynthConfig {
+        replicates: 2,
+        magnitude: Some(COHESION),
+        ..SynthConfig::new(cfg.lab.model.clone())
+    };
+    let (data, truth) = synth(&synth_cfg, &sim, &runs(), "cohesion", 3).unwrap();
+    assert_eq!(data.rows.len(), 4 * 2 * 3, "angle, height, radius per pile");
+    let d = diagnose(&cfg, &sim, &data).unwrap();
+    let names: Vec<&str> = d
+        .indistinguishable
+        .iter()
+        .map(|a| a.effect.as_str())
+        .collect();
+    eprintln!(
+        "truth {:?} -> {} {:?} (indistinguishable {names:?}): error {:.2} -> {:.2}; {} simulations",
+        truth.parameters,
+        d.effect,
+        d.effect_parameters,
+        d.error_before,
+        d.error_after,
+        d.simulations
+    );
+    assert!(d.failures.is_empty(), "{:?}", d.failures);
+    assert!(
+        d.effect == "cohesion" || names.contains(&"cohesion"),
+        "{} {names:?}",
+        d.effect
+    );
+    let fitted = d
+        .candidates
+        .iter()
+        .find(|c| c.effect == "cohesion")
+        .unwrap();
+    let ratio = fitted.effect_parameters["cohesion_j_m3"] / COHESION;
+    eprintln!(
+        "recovered/true cohesion = {ratio:.3} (converged: {:?})",
+        fitted
+            .convergence
+            .as_ref()
+            .map(|c| (c.iterations, c.converged))
+    );
+    assert!((ratio - 1.0).abs() <= TOLERANCE, "ratio {ratio}");
+    if !names.is_empty() {
+        // the top next test is right: the truth's own result there is closest to cohesion's
+        let top = &d.next_tests[0];
+        eprintln!(
+            "next test {} ({:.2} sigma)",
+            top.label(),
+            top.separation_sigma
+        );
+        assert!(top.separation_sigma > 1.0, "{top:?}");
+        let run = [RunKey {
+            experiment: top.experiment.clone(),
+            conditions: top.conditions.clone(),
+        }];
+        let (_, truth_model) = draw_truth(&synth_cfg, "cohesion", 3).unwrap();
+        let seen = &sim.predict(&truth_model, &run)[0];
+        let distance = |c| -> f64 {
+            let p = &predictions(&cfg, &sim, c, &run).unwrap()[0];
+            p.iter()
+                .map(|(k, v)| ((v - seen[k]) / observable(k).unwrap().model_scatter).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let rest = remaining(&d.candidates, &d.effect, &d.indistinguishable);
+        let mut by: Vec<(f64, &str)> = rest
+            .iter()
+            .map(|c| (distance(c), c.effect.as_str()))
+            .collect();
+        by.sort_by(|a, b| a.0.total_cmp(&b.0));
+        eprintln!("distance of the truth's result to each candidate (sigma): {by:?}");
+        assert_eq!(by[0].1, "cohesion");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
