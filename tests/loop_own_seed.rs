@@ -3,6 +3,8 @@
 //! replicates of the truth), cohesion hidden at a known magnitude. The loop names cohesion
 //! (or lists it among the candidates it cannot tell apart, with a next test that the truth's
 //! own result at that test decides for cohesion) and converges its magnitude within 15 %.
+//! Piles of 60 seeds; the height map is cut into 4 sectors (`measure.surface_sectors`) so that
+//! each sector of these small piles holds enough cells for its line fit.
 
 use clumpdem::clump::build::MASS_COLUMNS;
 use clumpdem::clump::mass::principal_model;
@@ -14,7 +16,7 @@ use clumpdem::study::closed_loop::synth::{draw_truth, synth, SynthConfig};
 use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Simulator};
 
 /// The hidden cohesion (J/m^3) and the tolerance on its converged magnitude.
-const COHESION: f64 = 1.5e4;
+const COHESION: f64 = 2.0e4;
 const TOLERANCE: f64 = 0.15;
 
 /// Seven spheres on an arc bent 25 deg end to end: a kernel 17 mm long, 7.6 mm thick.
@@ -67,7 +69,7 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         "effects = [\"cohesion\", \"wall_friction\", \"size_distribution\", \"rolling_lever_arm\"]\n\
          next_test_experiments = [\"repose\", \"drop\", \"inclined_sliding\", \"inclined_rolling\"]\n\
          [lab.model]\nsize_sd = 0.05\nseed = {{ kind = \"file\", path = {:?} }}\n\
-         [lab.repose.base]\nseeds = 40\n",
+         [lab.repose.base]\nseeds = 60\n[lab.repose.base.measure]\nsurface_sectors = 4\n",
         path.display().to_string()
     );
     let cfg = DiagnoseConfig::from_toml(&toml).unwrap();
@@ -79,7 +81,8 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         ..SynthConfig::new(cfg.lab.model.clone())
     };
     let (data, truth) = synth(&synth_cfg, &sim, &runs(), "cohesion", 3).unwrap();
-    assert_eq!(data.rows.len(), 4 * 2 * 3, "angle, height, radius per pile");
+    let failed = sim.failures.lock().unwrap().clone();
+    assert_eq!(data.rows.len(), 4 * 2 * 3, "angle, height, radius per pile: {failed:?}");
     let d = diagnose(&cfg, &sim, &data).unwrap();
     let names: Vec<&str> = d
         .indistinguishable

@@ -92,8 +92,10 @@ impl NextTest {
 /// A number as a condition cell (up to 6 significant digits, no trailing zeros).
 fn cell(v: f64) -> String {
     let s = format!("{:.6}", v);
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
+    match s.trim_end_matches('0').trim_end_matches('.') {
+        "" | "-" => "0".to_string(),
+        t => t.to_string(),
+    }
 }
 
 /// One proposed run: `experiment` at `conditions`.
@@ -352,6 +354,10 @@ mod tests {
         assert!(
             (slow.parse::<f64>().unwrap() - 0.5 * v).abs() < 1e-9,
             "{slow}"
+        );
+        assert_eq!(
+            [cell(0.0), cell(30.0), cell(0.1), cell(0.08)],
+            ["0", "30", "0.1", "0.08"]
         );
         let repose = proposals(&lab, &["repose".into()]).unwrap();
         assert_eq!(repose.len(), 5);
