@@ -82,7 +82,11 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     };
     let (data, truth) = synth(&synth_cfg, &sim, &runs(), "cohesion", 3).unwrap();
     let failed = sim.failures.lock().unwrap().clone();
-    assert_eq!(data.rows.len(), 4 * 2 * 3, "angle, height, radius per pile: {failed:?}");
+    assert_eq!(
+        data.rows.len(),
+        4 * 2 * 3,
+        "angle, height, radius per pile: {failed:?}"
+    );
     let d = diagnose(&cfg, &sim, &data).unwrap();
     let names: Vec<&str> = d
         .indistinguishable
