@@ -3,8 +3,9 @@
 //! replicates of the truth), cohesion hidden at a known magnitude. The loop names cohesion
 //! (or lists it among the candidates it cannot tell apart, with a next test that the truth's
 //! own result at that test decides for cohesion) and converges its magnitude within 15 %.
-//! Piles of 60 seeds; the height map is cut into 4 sectors (`measure.surface_sectors`) so that
-//! each sector of these small piles holds enough cells for its line fit.
+//! Piles of 80 seeds; the height map has 3 mm cells in 4 sectors and a line fit needs 4 points
+//! (`measure.surface_cell_m`, `surface_sectors`, `min_fit_points`), so that each sector of
+//! these small piles holds enough cells for its fit.
 
 use clumpdem::clump::build::MASS_COLUMNS;
 use clumpdem::clump::mass::principal_model;
@@ -69,7 +70,8 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         "effects = [\"cohesion\", \"wall_friction\", \"size_distribution\", \"rolling_lever_arm\"]\n\
          next_test_experiments = [\"repose\", \"drop\", \"inclined_sliding\", \"inclined_rolling\"]\n\
          [lab.model]\nsize_sd = 0.05\nseed = {{ kind = \"file\", path = {:?} }}\n\
-         [lab.repose.base]\nseeds = 60\n[lab.repose.base.measure]\nsurface_sectors = 4\n",
+         [lab.repose.base]\nseeds = 80\n\
+         [lab.repose.base.measure]\nsurface_sectors = 4\nsurface_cell_m = 0.003\nmin_fit_points = 4\n",
         path.display().to_string()
     );
     let cfg = DiagnoseConfig::from_toml(&toml).unwrap();

@@ -5,7 +5,9 @@
 //! `(rho, h)` = (horizontal distance of that centre from the axis, top height above the plate).
 //! Only cells 8-connected to the cell under the axis count (strays apart from the pile drop out).
 //! The points in the slope band (same rule as the silhouettes) are fitted by a line `h(rho)` in
-//! each of `surface_sectors` azimuthal sectors; angle = `atan(|slope|)`.
+//! each of `surface_sectors` azimuthal sectors; angle = `atan(|slope|)`. A sector with fewer
+//! than `min_fit_points` band points (a small or lopsided pile) takes the angle of the line
+//! through the band points of all sectors; too few of those is an error.
 
 use serde::{Deserialize, Serialize};
 
@@ -233,16 +235,14 @@ pub fn surface_angle(
     let height = points.iter().map(|p| p.h_m).fold(0.0, f64::max);
     let band = SlopeBand::new(height, cfg.band_low, cfg.band_high);
     let in_band = |p: &&SurfacePoint| band.contains(p.h_m);
-    let fit_sector = |k: usize| {
-        let pts = points.iter().filter(in_band).filter(move |p| p.sector == k);
-        fit_enough(pts.map(|p| (p.rho_m, p.h_m)), cfg.min_fit_points)
-            .ok_or_else(|| too_few("surface sector", k, cfg))
-    };
-    let fits = (0..sectors).map(fit_sector).collect::<Result<Vec<_>>>()?;
-    let angles: Vec<f64> = fits.iter().map(LineFit::angle_deg).collect();
     let pooled = points.iter().filter(in_band).map(|p| (p.rho_m, p.h_m));
     let pooled =
         fit_enough(pooled, cfg.min_fit_points).ok_or_else(|| too_few("surface", 0, cfg))?;
+    let fit_sector = |k: usize| {
+        let pts = points.iter().filter(in_band).filter(move |p| p.sector == k);
+        fit_enough(pts.map(|p| (p.rho_m, p.h_m)), cfg.min_fit_points).unwrap_or(pooled)
+    };
+    let angles: Vec<f64> = (0..sectors).map(|k| fit_sector(k).angle_deg()).collect();
     let (angle_deg, angle_sd_deg) = mean_sd(&angles);
     Ok(SurfaceResult {
         angle_deg,
