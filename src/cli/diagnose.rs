@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{outln, ConfigArgs};
-use clumpdem::study::closed_loop::report::write_report;
+use clumpdem::study::closed_loop::report::{next_test_sentence, write_report};
 use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Diagnosis, MeasuredData, Simulator};
 
 /// Arguments of `clumpdem diagnose`.
@@ -73,6 +73,15 @@ pub(crate) fn report(a: &Args, d: &Diagnosis, data: &MeasuredData) -> anyhow::Re
         eprintln!("warning: {w}");
     }
     write_report(&a.out, d, data)?;
+    if let Some(t) = d.next_tests.first() {
+        eprintln!("{}", next_test_sentence(d, t));
+    }
+    for r in &d.not_explained {
+        eprintln!(
+            "not explained by any candidate: row {} {} {} ({:+.2} sigma)",
+            r.row, r.run, r.observable, r.residual_sigma
+        );
+    }
     if a.json {
         let mut v = serde_json::to_value(d)?;
         if let Some(o) = v.as_object_mut() {
