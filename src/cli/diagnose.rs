@@ -27,6 +27,9 @@ pub struct Args {
     /// First-order predictions only for the before/after errors (no verifying simulations).
     #[arg(long)]
     no_verify: bool,
+    /// No progress bar on stderr (it is shown only on a terminal).
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// The default diagnose config (the cheap lab, all effects), for `diagnose`, `synth` and
@@ -38,6 +41,24 @@ pub fn default_config() -> DiagnoseConfig {
 /// The diagnose config of the config flags, over the default (cheap lab, all effects).
 pub fn load_config(c: &ConfigArgs) -> anyhow::Result<DiagnoseConfig> {
     c.resolve(&default_config(), |_| Ok(()))
+}
+
+/// A spinner on stderr counting the simulations of a diagnosis, with the one in progress and
+/// the elapsed time; hidden when stderr is not a terminal or with `quiet`.
+pub(crate) fn bar(quiet: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {pos} simulations in {elapsed} ({per_sec}): {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    b.enable_steady_tick(std::time::Duration::from_millis(200));
+    b
 }
 
 /// The diagnosis's resolved config (`None` when `--print-config` printed it).
@@ -63,7 +84,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     };
     let data = MeasuredData::read(&a.measured)?;
-    let d = diagnose(&cfg, &simulator(&cfg, &a.out)?, &data)?;
+    let sim = simulator(&cfg, &a.out)?.with_progress(bar(a.quiet));
+    let d = diagnose(&cfg, &sim, &data)?;
+    sim.finish_progress();
     report(&a, &d, &data)
 }
 

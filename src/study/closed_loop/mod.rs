@@ -204,6 +204,8 @@ pub struct Simulator {
     /// Planning: a request with runs in neither cache simulates nothing and stops the caller
     /// with a [`staged::Pending`] panic payload ([`staged::next_simulations`] catches it).
     planning: bool,
+    /// Shows each simulation as it starts and counts the finished ones (hidden by default).
+    progress: indicatif::ProgressBar,
 }
 
 impl Simulator {
@@ -218,6 +220,21 @@ impl Simulator {
             disk_hits: Default::default(),
             failures: Mutex::new(vec![]),
             planning: false,
+            progress: indicatif::ProgressBar::hidden(),
+        }
+    }
+
+    /// Clear the progress bar.
+    pub fn finish_progress(&self) {
+        self.progress.finish_and_clear();
+    }
+
+    /// This simulator showing its simulations on `bar` (its message the run in progress, its
+    /// position the simulations finished).
+    pub fn with_progress(self, bar: indicatif::ProgressBar) -> Self {
+        Simulator {
+            progress: bar,
+            ..self
         }
     }
 
@@ -279,7 +296,11 @@ impl Simulator {
             return v;
         }
         self.simulations.fetch_add(1, SeqCst);
-        let v = match self.lab.run(&run.experiment, &run.conditions, model) {
+        self.progress
+            .set_message(format!("simulating {}", run.label()));
+        let done = self.lab.run(&run.experiment, &run.conditions, model);
+        self.progress.inc(1);
+        let v = match done {
             Ok(v) => v,
             Err(e) => {
                 self.failures
