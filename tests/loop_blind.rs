@@ -15,8 +15,11 @@ use clumpdem::study::closed_loop::{diagnose, warm, DiagnoseConfig, Diagnosis, Si
 fn shared() -> &'static (DiagnoseConfig, Simulator) {
     static S: OnceLock<(DiagnoseConfig, Simulator)> = OnceLock::new();
     S.get_or_init(|| {
+        // these tests check the naming; the next test is proposed from the (instant) sizing
+        // check only, to keep them short (the next-test ranking has its own tests)
         let cfg = DiagnoseConfig {
             verify: false,
+            next_test_experiments: vec!["sizing".into()],
             ..DiagnoseConfig::default()
         };
         let sim = Simulator::new(cfg.lab.clone());
