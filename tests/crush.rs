@@ -3,9 +3,9 @@
 //! part and the step; with `crush_speed` above the seed's speed the seed is removed at that same
 //! step and reported, and the run goes on.
 
-use clumpdem::api::{
-    ClumpModel, Domain, Interaction, Material, Motion, Simulation, SimulationConfig, WallShape,
-};
+mod common;
+
+use clumpdem::api::{ClumpModel, Domain, Motion, Simulation, SimulationConfig, WallShape};
 use clumpdem::world::ContactOptions;
 use clumpdem::Vec3;
 use nalgebra::UnitQuaternion;
@@ -15,7 +15,7 @@ const R: f64 = 0.004;
 const PRESS: f64 = 0.05;
 
 fn squeeze(crush_speed: f64) -> (Simulation, clumpdem::Result<u64>) {
-    let mut s = Simulation::new(SimulationConfig {
+    let mut s = common::peanut_steel_simulation(SimulationConfig {
         domain: Domain::new([-0.05, -0.05, -0.01], [0.05, 0.05, 0.05]),
         time_step: 2e-6,
         skin: 5e-4,
@@ -25,21 +25,7 @@ fn squeeze(crush_speed: f64) -> (Simulation, clumpdem::Result<u64>) {
             ..ContactOptions::default()
         },
         ..SimulationConfig::default()
-    })
-    .unwrap();
-    s.add_material(Material::peanut()).unwrap();
-    s.add_material(Material::steel()).unwrap();
-    for b in ["peanut", "steel"] {
-        s.set_interaction(Interaction {
-            a: "peanut".into(),
-            b: b.into(),
-            restitution: 0.5,
-            static_friction: 0.5,
-            rolling_friction: 0.1,
-            cohesion: 0.0,
-        })
-        .unwrap();
-    }
+    });
     let plane = |z: f64, n: f64| WallShape::Plane {
         point: Vec3::new(0.0, 0.0, z),
         normal: Vec3::new(0.0, 0.0, n),

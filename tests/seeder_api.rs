@@ -2,36 +2,23 @@
 //! through a wall, sensors and factories outside the domain), domain removal, the STL round
 //! trip and the ISO 7256-1 indices on known spacings.
 
+mod common;
+
 use clumpdem::api::{
-    box_triangles, ClumpModel, Domain, FactoryConfig, Interaction, Material, MeshOptions, Motion,
-    Region, SensorShape, Simulation, SimulationConfig, WallShape,
+    box_triangles, ClumpModel, Domain, FactoryConfig, MeshOptions, Motion, Region, SensorShape,
+    Simulation, SimulationConfig, WallShape,
 };
 use clumpdem::experiments::seeder::iso_indices;
 use clumpdem::Vec3;
 use nalgebra::UnitQuaternion;
 
 fn sim() -> Simulation {
-    let mut s = Simulation::new(SimulationConfig {
+    common::peanut_steel_simulation(SimulationConfig {
         domain: Domain::new([-0.1, -0.1, -0.1], [0.1, 0.1, 0.1]),
         time_step: 5e-5,
         skin: 1e-3,
         ..SimulationConfig::default()
     })
-    .unwrap();
-    s.add_material(Material::peanut()).unwrap();
-    s.add_material(Material::steel()).unwrap();
-    for b in ["peanut", "steel"] {
-        s.set_interaction(Interaction {
-            a: "peanut".into(),
-            b: b.into(),
-            restitution: 0.5,
-            static_friction: 0.5,
-            rolling_friction: 0.1,
-            cohesion: 0.0,
-        })
-        .unwrap();
-    }
-    s
 }
 
 fn floor(s: &mut Simulation) {

@@ -116,3 +116,24 @@ pub fn union_mc_inertia(mc: &UnionMc, rho: f64) -> [f64; 3] {
     e.sort_by(f64::total_cmp);
     [e[0], e[1], e[2]]
 }
+
+/// An embedding-API simulation with peanut and steel and the peanut-peanut and peanut-steel
+/// interactions (restitution 0.5, friction 0.5, rolling friction 0.1, no cohesion).
+pub fn peanut_steel_simulation(cfg: clumpdem::api::SimulationConfig) -> clumpdem::api::Simulation {
+    use clumpdem::api::{Interaction, Material, Simulation};
+    let mut s = Simulation::new(cfg).unwrap();
+    s.add_material(Material::peanut()).unwrap();
+    s.add_material(Material::steel()).unwrap();
+    for b in ["peanut", "steel"] {
+        s.set_interaction(Interaction {
+            a: "peanut".into(),
+            b: b.into(),
+            restitution: 0.5,
+            static_friction: 0.5,
+            rolling_friction: 0.1,
+            cohesion: 0.0,
+        })
+        .unwrap();
+    }
+    s
+}
