@@ -43,24 +43,6 @@ pub fn load_config(c: &ConfigArgs) -> anyhow::Result<DiagnoseConfig> {
     c.resolve(&default_config(), |_| Ok(()))
 }
 
-/// A spinner on stderr counting the simulations of a diagnosis, with the one in progress and
-/// the elapsed time; hidden when stderr is not a terminal or with `quiet`.
-pub(crate) fn bar(quiet: bool) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if quiet || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let b = indicatif::ProgressBar::new_spinner();
-    b.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} {pos} simulations in {elapsed} ({per_sec}): {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
-    );
-    b.enable_steady_tick(std::time::Duration::from_millis(200));
-    b
-}
-
 /// The diagnosis's resolved config (`None` when `--print-config` printed it).
 pub(crate) fn config(a: &Args) -> anyhow::Result<Option<DiagnoseConfig>> {
     let cfg = a.cfg.resolve(&default_config(), |c| {
@@ -84,7 +66,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         return Ok(());
     };
     let data = MeasuredData::read(&a.measured)?;
-    let sim = simulator(&cfg, &a.out)?.with_progress(bar(a.quiet));
+    let sim = simulator(&cfg, &a.out)?.with_progress(super::progress::simulations_spinner(a.quiet));
     let d = diagnose(&cfg, &sim, &data)?;
     sim.finish_progress();
     report(&a, &d, &data)

@@ -44,7 +44,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     match &a.measured {
         Some(path) => next(&a, &cfg, path)?,
         None => {
-            let sim = Simulator::new(cfg.lab.clone()).with_progress(super::diagnose::bar(false));
+            let sim = Simulator::new(cfg.lab.clone())
+                .with_progress(super::progress::simulations_spinner(false));
             let t = identifiability(&cfg, &sim, &plan(&a.plan)?)?;
             match a.json {
                 true => outln!("{}", serde_json::to_string(&t)?),
@@ -70,7 +71,7 @@ fn next(a: &Args, cfg: &DiagnoseConfig, path: &Path) -> anyhow::Result<()> {
     let dir = cache_folder(a.out.as_deref(), path);
     let sim = Simulator::new(cfg.lab.clone())
         .with_disk_cache(&dir.join("simulations"))?
-        .with_progress(super::diagnose::bar(false));
+        .with_progress(super::progress::simulations_spinner(false));
     let d = diagnose(cfg, &sim, &data)?;
     let rest = remaining(&d.candidates, &d.effect, &d.indistinguishable);
     let mut tests = match (d.next_tests.is_empty(), rest.len()) {

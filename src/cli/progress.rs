@@ -1,6 +1,6 @@
 //! Progress bars of single runs on stderr: one bar per replicate with its phase (filling,
 //! settling, lifting, final settling), simulated time and ETA. Hidden when stderr is not a
-//! terminal or with `--quiet`.
+//! terminal or with `--quiet`; the spinner of a diagnosis's simulations.
 
 use std::io::IsTerminal;
 
@@ -60,4 +60,21 @@ impl ReposeBars {
             b.finish_and_clear();
         }
     }
+}
+
+/// A spinner on stderr counting the simulations of a diagnosis, with the one in progress and
+/// the elapsed time; hidden when stderr is not a terminal or with `quiet`.
+pub fn simulations_spinner(quiet: bool) -> indicatif::ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {pos} simulations in {elapsed} ({per_sec}): {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    b.enable_steady_tick(std::time::Duration::from_millis(200));
+    b
 }

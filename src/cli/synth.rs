@@ -50,7 +50,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.cfg.print(&cfg)? {
         return Ok(());
     }
-    let sim = Simulator::new(cfg.lab.clone()).with_progress(super::diagnose::bar(false));
+    let sim =
+        Simulator::new(cfg.lab.clone()).with_progress(super::progress::simulations_spinner(false));
     let mut sc = SynthConfig::new(cfg.lab.model.clone());
     sc.replicates = a.replicates;
     let (data, truth) = synth(&sc, &sim, &plan(&a.plan)?, &a.effect, a.seed)?;

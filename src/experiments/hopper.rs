@@ -21,7 +21,7 @@ use crate::api::{
 };
 use crate::clump::ClumpModel;
 use crate::error::{check_positive, check_range, Error, Result};
-use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
+use crate::material::{seed_wall_time_step, Interaction, Material, TimeStepConfig};
 use crate::world::ContactOptions;
 use crate::Vec3;
 
@@ -518,14 +518,14 @@ impl Hopper {
     pub fn build(cfg: &HopperConfig) -> Result<Hopper> {
         cfg.validate()?;
         let model = cfg.clump.model(cfg.seed_material.density)?;
-        let youngs_eff = PairCoefficients::new(
+        let (dt, _) = seed_wall_time_step(
+            &cfg.time_step,
+            &model,
             &cfg.seed_material,
             &cfg.steel,
             &cfg.seed_steel,
             cfg.contact.attractive,
-        )
-        .youngs_eff;
-        let (dt, _) = choose_time_step(&cfg.time_step, &model, &cfg.seed_material, youngs_eff)?;
+        )?;
         let h = &cfg.hopper;
         let (radius, margin) = (0.5 * h.diameter, 0.05);
         let mut sim = Simulation::new(SimulationConfig {

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::clump::ClumpModel;
 use crate::config::{to_toml, Provenance};
 use crate::error::{check_positive, check_range, field, Error, Result};
-use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
+use crate::material::{seed_wall_time_step, Interaction, Material, TimeStepConfig};
 use crate::measure::{measure_pile, MeasureConfig, Measurement, PileSphere};
 use crate::output::{SeriesRow, TimeSeries, VtkWriter};
 use crate::sim;
@@ -390,14 +390,14 @@ pub fn build_world_mixed(
         .iter()
         .min_by(|a, b| a.mass.total_cmp(&b.mass))
         .ok_or_else(|| Error::invalid("repose: at least one clump"))?;
-    let youngs_eff = PairCoefficients::new(
+    let (dt, stable) = seed_wall_time_step(
+        &cfg.time_step,
+        clump,
         &cfg.seed_material,
         &cfg.steel,
         &cfg.seed_steel,
         cfg.contact.attractive,
-    )
-    .youngs_eff;
-    let (dt, stable) = choose_time_step(&cfg.time_step, clump, &cfg.seed_material, youngs_eff)?;
+    )?;
     let skin = cfg.skin_fraction * clump.min_radius();
     let mut w = World::new(dt, skin, cfg.contact)?;
     let seed_name = cfg.seed_material.name.clone();

@@ -23,7 +23,7 @@ use crate::api::{
 };
 use crate::clump::ClumpModel;
 use crate::error::{check_positive, check_range, Error, Result};
-use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
+use crate::material::{seed_wall_time_step, Interaction, Material, TimeStepConfig};
 use crate::measure::fit::mean_sd;
 use crate::output::VtkWriter;
 use crate::world::ContactOptions;
@@ -469,14 +469,14 @@ pub fn write_meshes(cfg: &SeederConfig, dir: &Path) -> Result<()> {
 pub fn build(cfg: &SeederConfig, mesh_dir: &Path) -> Result<(Simulation, SeederParts)> {
     cfg.validate()?;
     let clump = ClumpModel::chain_peanut(cfg.clump_spheres);
-    let youngs_eff = PairCoefficients::new(
+    let (dt, _) = seed_wall_time_step(
+        &cfg.time_step,
+        &clump,
         &cfg.seed_material,
         &cfg.steel,
         &cfg.seed_steel,
         cfg.contact.attractive,
-    )
-    .youngs_eff;
-    let (dt, _) = choose_time_step(&cfg.time_step, &clump, &cfg.seed_material, youngs_eff)?;
+    )?;
     let mut sim = Simulation::new(SimulationConfig {
         domain: cfg.domain(),
         time_step: dt,

@@ -9,8 +9,8 @@ use crate::contact::law;
 pub use crate::contact::law::{AttractiveForce, PairCoefficients};
 use crate::error::{check_non_negative, check_positive, check_range, Result};
 pub use time_step::{
-    choose_time_step, clump_contact_time, hertz_contact_time, rayleigh_time_step, TimeStepConfig,
-    TimeStepRule, STABILITY_FRACTION,
+    choose_time_step, clump_contact_time, hertz_contact_time, rayleigh_time_step,
+    seed_wall_time_step, TimeStepConfig, TimeStepRule, STABILITY_FRACTION,
 };
 
 /// An elastic solid: density and elastic constants (the paper's intrinsic parameters).

@@ -106,6 +106,20 @@ pub fn clump_contact_time(clump: &ClumpModel, m: &Material, youngs_eff: f64, spe
     plate.min(stiffest_pair_contact(clump, &probe(seed_seed)).contact_time)
 }
 
+/// [`choose_time_step`] for `clump` of material `seed` meeting walls of material `wall` through
+/// the interaction `seed_wall`: the equivalent modulus is that pair's (Eq 4).
+pub fn seed_wall_time_step(
+    cfg: &TimeStepConfig,
+    clump: &ClumpModel,
+    seed: &Material,
+    wall: &Material,
+    seed_wall: &super::Interaction,
+    attractive: super::AttractiveForce,
+) -> Result<(f64, f64)> {
+    let youngs_eff = super::PairCoefficients::new(seed, wall, seed_wall, attractive).youngs_eff;
+    choose_time_step(cfg, clump, seed, youngs_eff)
+}
+
 /// The time step of `cfg` and the stability estimate, for `clump` of material `m` meeting a
 /// wall with equivalent modulus `youngs_eff`. Both use the clump's contact time
 /// (`clump_contact_time`), which counts the spheres that touch at once.

@@ -11,10 +11,10 @@ use nalgebra::Matrix3;
 use super::blowup::{Partner, Worst};
 
 /// Blocks one parallel task evaluates in order.
-pub(super) const BLOCKS_PER_TASK: usize = 16;
+const BLOCKS_PER_TASK: usize = 16;
 
 /// How many blocks ahead the contact loop asks the cache for a block's records.
-pub(super) const PREFETCH_AHEAD: usize = 2;
+const PREFETCH_AHEAD: usize = 2;
 
 /// What a run of blocks adds to a step's statistics, and its first contact deeper than allowed.
 /// Reduced in block order, so the same on any number of threads.
@@ -92,10 +92,7 @@ where
 /// Run `f` on every block of `chunk` in order, asking the cache for the records of the block
 /// `PREFETCH_AHEAD` further on first: each block's pairs (with their history) are a separate
 /// heap allocation, and waiting for them was the loop's largest stall.
-pub(super) fn each_prefetched<T: Listed>(
-    chunk: &mut [PairBlock<T>],
-    mut f: impl FnMut(&mut PairBlock<T>),
-) {
+fn each_prefetched<T: Listed>(chunk: &mut [PairBlock<T>], mut f: impl FnMut(&mut PairBlock<T>)) {
     for k in 0..chunk.len() {
         if let Some(next) = chunk.get(k + PREFETCH_AHEAD) {
             prefetch(next.pairs.as_ptr());
@@ -106,7 +103,7 @@ pub(super) fn each_prefetched<T: Listed>(
 
 /// A hint to bring the cache line at `p` into the cache (no effect off x86-64).
 #[inline(always)]
-pub(super) fn prefetch<T>(p: *const T) {
+fn prefetch<T>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: a prefetch is a hint; it never faults, whatever the address.
     unsafe {

@@ -12,7 +12,7 @@ use super::contact_loop::{add, Ctx, Summary};
 /// measure of every pair of the block is repaid by the reads it saves in the steps after.
 /// Measured on the LIGGGHTS scene: 0, 1, 2, 4 and 8 within the run-to-run noise, and about
 /// 1.09x faster than re-measuring after a quarter skin of relative motion (one core).
-pub(super) const REBASE_WASTE: u32 = 2;
+const REBASE_WASTE: u32 = 2;
 
 /// The sphere pairs of one body pair (a < b), summed. Only the near pairs (`PairBlock::near`)
 /// are tested, each in a's frame (one rotation of b's sphere centre); only touching pairs go on
@@ -89,7 +89,7 @@ pub(super) fn seed_block(c: &Ctx, blk: &mut PairBlock<SpherePair>, s: &mut Summa
 /// Re-measure a seed block's gaps at the bodies' current relative pose `now` and re-sort it,
 /// their paths summing to `paths`, history moving with the pairs, so that its near prefix is
 /// short again.
-pub(super) fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose, paths: f64) {
+fn rebase(blk: &mut PairBlock<SpherePair>, c: &Ctx, now: BuiltPose, paths: f64) {
     for p in blk.pairs.iter_mut() {
         p.gap = sphere_gap(c.centers, c.radii, p.sa as usize, p.sb as usize, &now);
     }
