@@ -6,11 +6,9 @@
 
 use std::time::Instant;
 
+use clumpdem::api::Simulation;
 use clumpdem::clump::peanut_model;
 use clumpdem::experiments::repose::{build_world, ReposeConfig};
-use clumpdem::sim;
-use clumpdem::world::factory::Factory;
-use clumpdem::world::World;
 
 fn arg(name: &str, default: usize) -> usize {
     let args: Vec<String> = std::env::args().collect();
@@ -27,12 +25,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Median ms per step over `blocks` blocks of `steps` steps.
-fn ms_per_step(w: &mut World, steps: usize, blocks: usize) -> f64 {
+fn ms_per_step(w: &mut Simulation, steps: usize, blocks: usize) -> f64 {
     let mut t = Vec::new();
     for _ in 0..blocks {
         let s = Instant::now();
         for _ in 0..steps {
-            sim::step(w, &mut []).unwrap();
+            w.step().unwrap();
         }
         t.push(s.elapsed().as_secs_f64() * 1e3 / steps as f64);
     }
@@ -49,24 +47,25 @@ fn peak_rss_mb() -> f64 {
         / 1024.0
 }
 
-fn settled_bed(seeds: usize, spheres: usize) -> World {
+fn settled_bed(seeds: usize, spheres: usize) -> Simulation {
     let mut cfg = ReposeConfig::default();
     cfg.seeds = seeds;
     let clump = peanut_model(spheres).expect("clump");
     let (mut w, st, _, _, _) = build_world(&cfg, &clump).unwrap();
-    let fc = cfg.factory_config();
-    let mut f = [Factory::new(fc, st, 1).unwrap()];
+    let f = w.add_factory(st, cfg.factory_config(), 1).unwrap();
     let t0 = Instant::now();
-    while !(f[0].done() && w.kinetic_energy() / (w.seed_count() as f64) < 1e-9) && w.time < 2.0 {
-        sim::step(&mut w, &mut f).unwrap();
+    while !(w.factory_done(f) && w.kinetic_energy() / (w.seed_count() as f64) < 1e-9)
+        && w.time() < 2.0
+    {
+        w.step().unwrap();
     }
     println!(
         "settled {} seeds of {} spheres ({} surface) in {:.2} s simulated, {} steps, {:.1} s wall",
         w.seed_count(),
         clump.spheres.len(),
         clump.surface_spheres().count(),
-        w.time,
-        w.steps,
+        w.time(),
+        w.steps(),
         t0.elapsed().as_secs_f64()
     );
     w
@@ -85,32 +84,33 @@ fn main() {
             .unwrap()
     };
     let mut w = pool(2).install(|| settled_bed(seeds, spheres));
-    let listed = w.listed_pairs();
-    let seed_listed: usize = w.pairs.iter().map(|b| b.pairs.len()).sum();
-    let stats = sim::compute_forces(&mut w).unwrap();
+    let lists = &w.world().contacts;
+    let listed = lists.listed_pairs();
+    let seed_listed: usize = lists.seed_blocks.iter().map(|b| b.pairs.len()).sum();
     println!(
         "blocks: {} seed-seed ({seed_listed} listed pairs), {} seed-wall ({} listed)",
-        w.pairs.len(),
-        w.wall_pairs.len(),
+        lists.seed_blocks.len(),
+        lists.wall_blocks.len(),
         listed - seed_listed
     );
+    let stats = w.compute_forces().unwrap();
     let active = stats.contacts + stats.wall_contacts;
-    let kernel = |w: &mut World, n: usize| {
+    let kernel = |w: &mut Simulation, n: usize| {
         let s = Instant::now();
         for _ in 0..n {
-            sim::compute_forces(w).unwrap();
+            w.compute_forces().unwrap();
         }
         s.elapsed().as_secs_f64() / n as f64
     };
     for threads in [1, 2] {
         pool(threads).install(|| {
-            let r0 = w.rebuilds;
+            let r0 = w.world().contacts.rebuilds;
             let ms = ms_per_step(&mut w, steps / 5, 5);
-            let rebuilds = w.rebuilds - r0;
+            let rebuilds = w.world().contacts.rebuilds - r0;
             let per_kernel = median((0..5).map(|_| kernel(&mut w, 200)).collect());
-            w.rebuild_every_step = true;
+            w.set_rebuild_every_step(true);
             let ms_rebuild = ms_per_step(&mut w, 20, 5);
-            w.rebuild_every_step = false;
+            w.set_rebuild_every_step(false);
             println!(
                 "threads {threads}: {ms:.3} ms/step (Verlet list; {} partial rebuilds in {} steps) | rebuild every step {ms_rebuild:.3} ms/step, ratio {:.1}x",
                 rebuilds,

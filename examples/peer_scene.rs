@@ -29,11 +29,9 @@ use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clumpdem::clump::{ClumpModel, ClumpSphere};
-use clumpdem::experiments::repose::{build_world, pile_spheres, ReposeConfig};
+use clumpdem::experiments::repose::{build_world, pile_spheres, remove_lost, ReposeConfig};
 use clumpdem::material::AttractiveForce;
 use clumpdem::measure::{measure_pile, MeasureConfig, PileSphere};
-use clumpdem::sim;
-use clumpdem::world::factory::Factory;
 use clumpdem::world::Motion;
 use serde_json::json;
 
@@ -317,8 +315,7 @@ fn cmd_run(o: &Opts) -> Result<()> {
     let (mut w, st, cyl, dt, _stable) = build_world(&cfg, &clump)?;
     let n_lift = (t_lift / dt).round() as u64;
     let n_total = (t_end / dt).round() as u64;
-    let fc = cfg.factory_config();
-    let mut factories = [Factory::new(fc, st, cfg.seed)?];
+    let factory = w.add_factory(st, cfg.factory_config(), cfg.seed)?;
     // the step loop alone, as LIGGGHTS's "Loop time" (which leaves out its setup too)
     let loop_start = Instant::now();
     let mut bed = json!(null);
@@ -326,24 +323,14 @@ fn cmd_run(o: &Opts) -> Result<()> {
     let mut wall_fill = 0.0;
     let mut lost = 0usize;
     let h = cfg.plate_half_size;
-    while w.steps < n_total {
-        sim::step(&mut w, &mut factories)?;
-        if w.steps % 1000 == 0 {
+    while w.steps() < n_total {
+        w.step()?;
+        if w.steps() % 1000 == 0 {
             // the repose experiment's rule: seeds below or beyond the plate are removed
-            let gone: Vec<usize> = w
-                .alive_seeds()
-                .filter(|&i| {
-                    let p = w.bodies.pos[i];
-                    p.z < -0.02 || p.x.abs() > h + 0.05 || p.y.abs() > h + 0.05
-                })
-                .collect();
-            lost += gone.len();
-            for i in gone {
-                w.remove_seed(i);
-            }
+            lost += remove_lost(&mut w, h);
         }
-        if w.steps == n_lift {
-            let sph = pile_spheres(&w);
+        if w.steps() == n_lift {
+            let sph = pile_spheres(w.world());
             bed = bed_height(&sph, 0.5 * cfg.cylinder.inner_diameter);
             ke_at_lift = w.kinetic_energy() / w.seed_count().max(1) as f64;
             if let Some(d) = &out {
@@ -352,20 +339,21 @@ fn cmd_run(o: &Opts) -> Result<()> {
             wall_fill = start.elapsed().as_secs_f64();
             let lift = Motion::translate(
                 [0.0, 0.0, cfg.cylinder.lift_speed],
-                w.time,
-                w.time + lift_time,
+                w.time(),
+                w.time() + lift_time,
             );
-            w.walls.set_motion(cyl, lift)?;
+            w.set_part_motion(cyl, lift)?;
         }
     }
     let wall = start.elapsed().as_secs_f64();
     let loop_time = loop_start.elapsed().as_secs_f64();
-    let sph = pile_spheres(&w);
+    let sph = pile_spheres(w.world());
     if let Some(d) = &out {
         write_spheres(&d.join("final.csv"), &sph)?;
     }
     let m = measure_json(&sph, &cfg.measure)?;
-    let spheres_total = factories[0].created * clump.spheres.len();
+    let created = w.factory_created(factory);
+    let spheres_total = created * clump.spheres.len();
     println!(
         "{}",
         json!({
@@ -374,16 +362,16 @@ fn cmd_run(o: &Opts) -> Result<()> {
             "attractive": o.get("attractive").unwrap_or("clamp"),
             "clump_spheres": clump.spheres.len(),
             "clump_mass_kg": clump.mass,
-            "seeds": factories[0].created,
+            "seeds": created,
             "seeds_lost": lost,
             "time_step_s": dt,
-            "steps": w.steps,
+            "steps": w.steps(),
             "lift_step": n_lift,
-            "sim_time_s": w.time,
+            "sim_time_s": w.time(),
             "wall_time_s": wall,
             "loop_time_s": loop_time,
             "wall_fill_s": wall_fill,
-            "sphere_steps_per_s": spheres_total as f64 * w.steps as f64 / loop_time,
+            "sphere_steps_per_s": spheres_total as f64 * w.steps() as f64 / loop_time,
             "ke_per_seed_at_lift_j": ke_at_lift,
             "bed": bed,
             "final": m,

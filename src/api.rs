@@ -1,4 +1,6 @@
-//! The embedding façade: a [`Simulation`] that a seeder engineer drives from a mechanism model.
+//! The engine API: a [`Simulation`], the one front door that the experiments (impact, repose,
+//! the lab, the seeder, the hopper), the benches, the examples and the Python package drive,
+//! and that a seeder engineer drives from a mechanism model.
 //!
 //! Build a world inside an explicit domain box, add materials and their interactions, seed types
 //! (clumps of spheres), machine parts (STL meshes, triangles, planes, tubes) with prescribed
@@ -79,6 +81,7 @@ use crate::measure::sensor::{SeedSnapshot, Sensor};
 use crate::output::VtkWriter;
 use crate::world::factory::Factory;
 use crate::world::stl::{read_stl_triangles, trimesh_from_triangles};
+pub use crate::world::BodyId;
 use crate::world::{WallId, WallPose, World};
 use crate::Vec3;
 
@@ -103,6 +106,12 @@ impl Domain {
     /// The box from `min` to `max`.
     pub fn new(min: [f64; 3], max: [f64; 3]) -> Self {
         Domain { min, max }
+    }
+
+    /// A cube 2 km on a side centred at the origin: for a bench-top experiment that removes
+    /// its own lost seeds (a seed never reaches its faces).
+    pub fn laboratory() -> Self {
+        Domain::new([-1e3; 3], [1e3; 3])
     }
 
     /// Check the corners; errors name the field under `path`.
@@ -232,7 +241,7 @@ impl MeshOptions {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SeedState {
     /// Seed id (stable for the seed's life, never reused).
-    pub id: usize,
+    pub id: BodyId,
     /// Its type.
     pub seed_type: SeedTypeId,
     /// Centre of mass (m).
@@ -249,7 +258,7 @@ pub struct SeedState {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Partner {
     /// Another seed (its id).
-    Seed(usize),
+    Seed(BodyId),
     /// A machine part or wall.
     Part(PartId),
 }
@@ -258,7 +267,7 @@ pub enum Partner {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
     /// The seed.
-    pub seed: usize,
+    pub seed: BodyId,
     /// What it touches.
     pub partner: Partner,
     /// Contact point (m).
@@ -275,7 +284,7 @@ pub struct Contact {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LeftDomain {
     /// Seed id.
-    pub seed: usize,
+    pub seed: BodyId,
     /// Time of removal (end of the step) (s).
     pub time: f64,
     /// Centre of mass when removed (m).
@@ -289,7 +298,7 @@ pub struct LeftDomain {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CrushedSeed {
     /// Seed id.
-    pub seed: usize,
+    pub seed: BodyId,
     /// Time of removal (end of the step) (s).
     pub time: f64,
     /// What it was pressed against: `seed N` or the part's name.
@@ -457,7 +466,8 @@ impl Simulation {
     }
 
     /// Add a wall or part of any shape (plane, plate, tube, mesh) with a prescribed motion.
-    /// Refused when it intersects another part at the current time and one of the two moves.
+    /// Refused when it intersects another part at the current time and the two move
+    /// differently (parts with the same motion move as one).
     pub fn add_wall(
         &mut self,
         name: &str,
@@ -473,7 +483,7 @@ impl Simulation {
         let pose = motion.pose(t);
         let moving = !motion.is_fixed();
         for (j, other) in self.world.walls.iter().enumerate() {
-            if !(moving || !other.motion.is_fixed()) {
+            if !(moving || !other.motion.is_fixed()) || other.motion == motion {
                 continue;
             }
             let far = self.domain.diagonal();
@@ -504,7 +514,7 @@ impl Simulation {
             let t = self.world.time + (until - self.world.time) * k as f64 / samples.max(1) as f64;
             for a in 0..walls.len() {
                 for b in a + 1..walls.len() {
-                    if walls[a].motion.is_fixed() && walls[b].motion.is_fixed() {
+                    if walls[a].motion == walls[b].motion {
                         continue;
                     }
                     let (pa, pb) = (walls[a].motion.pose(t), walls[b].motion.pose(t));
@@ -597,13 +607,82 @@ impl Simulation {
         position: Vec3,
         orientation: UnitQuaternion<f64>,
         velocity: Vec3,
-    ) -> Result<usize> {
+    ) -> Result<BodyId> {
         if !self.domain.contains(&position) {
             let p = position.into();
             return Err(self.outside("seed position", p, p));
         }
         self.world
             .add_seed(seed_type.0, position, orientation, velocity, Vec3::zeros())
+    }
+
+    /// Add a factory creating seeds drawn uniformly from several `seed_types` (a size
+    /// distribution), as `add_factory` does for one type.
+    pub fn add_factory_mixed(
+        &mut self,
+        seed_types: &[SeedTypeId],
+        cfg: FactoryConfig,
+        rng_seed: u64,
+    ) -> Result<FactoryId> {
+        let first = *seed_types
+            .first()
+            .ok_or_else(|| Error::invalid("factory: at least one seed type"))?;
+        let id = self.add_factory(first, cfg.clone(), rng_seed)?;
+        let types: Vec<usize> = seed_types.iter().map(|t| t.0).collect();
+        if let Some(t) = types.iter().find(|&&t| t >= self.world.seed_types.len()) {
+            return Err(Error::invalid(format!(
+                "factories[{}]: no seed type {t}",
+                id.0
+            )));
+        }
+        self.factories[id.0] = Factory::with_types(cfg, &types, rng_seed)?;
+        Ok(id)
+    }
+
+    /// Whether a factory has created all its seeds.
+    pub fn factory_done(&self, id: FactoryId) -> bool {
+        self.factories[id.0].done()
+    }
+
+    /// Remove a seed (e.g. one that fell off an apparatus); its id is not reused.
+    pub fn remove_seed(&mut self, id: BodyId) {
+        self.world.remove_seed(id);
+    }
+
+    /// Give a part a new prescribed motion from now on (e.g. the lift of a cylinder).
+    pub fn set_part_motion(&mut self, part: PartId, motion: Motion) -> Result<()> {
+        self.world.walls.set_motion(WallId(part.0 as u32), motion)
+    }
+
+    /// How far a part's reference point has moved from its initial place (m).
+    pub fn part_displacement(&self, part: PartId) -> Vec3 {
+        self.world.walls.displacement(WallId(part.0 as u32))
+    }
+
+    /// Set gravity (m/s^2), e.g. to tilt an apparatus by tilting gravity.
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.world.gravity = g;
+    }
+
+    /// Rebuild the contact lists at every step (a check that the Verlet lists miss nothing).
+    pub fn set_rebuild_every_step(&mut self, on: bool) {
+        self.world.contacts.rebuild_every_step = on;
+    }
+
+    /// The world's typed sets, read only: seed types, bodies, walls, contact lists, materials
+    /// (what measurement and output read).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.world.steps
+    }
+
+    /// Verlet skin (m).
+    pub fn skin(&self) -> f64 {
+        self.world.skin
     }
 
     /// Advance one time step: factories, contacts, motion, then sensors, then removal of the
@@ -628,15 +707,21 @@ impl Simulation {
             let b = &self.world.bodies;
             if b.alive[i] && !self.domain.contains(&b.pos[i]) {
                 self.left.push(LeftDomain {
-                    seed: i,
+                    seed: BodyId(i as u32),
                     time: self.world.time,
                     position: b.pos[i].into(),
                     velocity: b.vel[i].into(),
                 });
-                self.world.remove_seed(i);
+                self.world.remove_seed(BodyId(i as u32));
             }
         }
         Ok(stats)
+    }
+
+    /// The contact forces of the current state, without advancing time (the contact kernel
+    /// alone, as benchmarks time it).
+    pub fn compute_forces(&mut self) -> Result<StepStats> {
+        crate::sim::compute_forces(&mut self.world)
     }
 
     /// Run for `duration` seconds (rounded to whole steps); returns the steps taken.
@@ -695,14 +780,14 @@ impl Simulation {
     }
 
     /// One seed, if still in the domain.
-    pub fn seed(&self, id: usize) -> Option<SeedState> {
-        (id < self.world.bodies.alive.len() && self.world.bodies.alive[id]).then(|| self.state(id))
+    pub fn seed(&self, id: BodyId) -> Option<SeedState> {
+        self.world.bodies.is_alive(id).then(|| self.state(id))
     }
 
-    fn state(&self, i: usize) -> SeedState {
-        let b = &self.world.bodies;
+    fn state(&self, id: BodyId) -> SeedState {
+        let (b, i) = (&self.world.bodies, id.index());
         SeedState {
-            id: i,
+            id,
             seed_type: SeedTypeId(b.seed_type[i] as usize),
             position: b.pos[i],
             velocity: b.vel[i],
@@ -712,7 +797,7 @@ impl Simulation {
     }
 
     /// Surface spheres of seed `id` in world coordinates: (centre, radius) (m).
-    pub fn seed_spheres(&self, id: usize) -> impl Iterator<Item = (Vec3, f64)> + '_ {
+    pub fn seed_spheres(&self, id: BodyId) -> impl Iterator<Item = (Vec3, f64)> + '_ {
         self.world.seed_spheres(id)
     }
 
@@ -725,21 +810,24 @@ impl Simulation {
     pub fn contacts(&self) -> impl Iterator<Item = Contact> + '_ {
         let w = &self.world;
         let b = &w.bodies;
-        let seeds = w.pairs.iter().flat_map(move |blk| {
+        let seeds = w.contacts.seed_blocks.iter().flat_map(move |blk| {
             let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
             let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
             blk.pairs.iter().filter_map(move |p| {
-                let (ra, rb) = (w.sphere_radii[p.sa as usize], w.sphere_radii[p.sb as usize]);
-                let xa = b.pos[a] + b.rot[a] * w.sphere_centers[p.sa as usize];
-                let xb = b.pos[c] + b.rot[c] * w.sphere_centers[p.sb as usize];
+                let (ra, rb) = (
+                    w.seed_types.sphere_radii[p.sa as usize],
+                    w.seed_types.sphere_radii[p.sb as usize],
+                );
+                let xa = b.pos[a] + b.rot[a] * w.seed_types.sphere_centers[p.sa as usize];
+                let xb = b.pos[c] + b.rot[c] * w.seed_types.sphere_centers[p.sb as usize];
                 let d = xa - xb;
                 let dist = d.norm();
                 let overlap = ra + rb - dist;
                 (overlap > 0.0 && dist > 0.0).then(|| {
                     let n = d / dist;
                     Contact {
-                        seed: a,
-                        partner: Partner::Seed(c),
+                        seed: BodyId(a as u32),
+                        partner: Partner::Seed(BodyId(c as u32)),
                         point: xa - n * (ra - 0.5 * overlap),
                         normal: n,
                         overlap,
@@ -748,15 +836,15 @@ impl Simulation {
                 })
             })
         });
-        let walls = w.wall_pairs.iter().flat_map(move |blk| {
+        let walls = w.contacts.wall_blocks.iter().flat_map(move |blk| {
             let (wi, i) = (blk.key.0 as usize, blk.key.1 as usize);
             let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
             blk.pairs.iter().filter_map(move |p| {
-                let r = w.sphere_radii[p.sphere as usize];
-                let x = b.pos[i] + b.rot[i] * w.sphere_centers[p.sphere as usize];
+                let r = w.seed_types.sphere_radii[p.sphere as usize];
+                let x = b.pos[i] + b.rot[i] * w.seed_types.sphere_centers[p.sphere as usize];
                 let hit = w.walls[wi].hit(&w.walls.poses()[wi], &x, r, 0.0)?;
                 (hit.gap < 0.0).then(|| Contact {
-                    seed: i,
+                    seed: BodyId(i as u32),
                     partner: Partner::Part(PartId(wi)),
                     point: hit.point,
                     normal: hit.normal,

@@ -11,10 +11,12 @@
 //!    pair search, the integrator, the measurement of a pile, charts
 //! 4. `clump`: sphere clumps of a shape, their mass properties and stiffness
 //! 5. `material`: materials, interactions, pair coefficients, time-step rules
-//! 6. `world`: the Rapier sets, bodies, walls, contact lists, factories
+//! 6. `world`: the typed sets (seed types, bodies, walls, materials, contact lists), the
+//!    Rapier sets, factories
 //! 7. `sim`: one time step
 //! 8. `output`: VTK frames and CSV series
-//! 9. `api`: the embedding API
+//! 9. `api`: the engine API (`Simulation`), the one front door of every experiment, bench,
+//!    example and binding; `world` and `sim` below it are public for the engine's own tests
 //! 10. `experiments`: impact, repose, the seeder, the virtual lab
 //! 11. `study`: designs of experiments, campaigns, replicates, the calibration chain
 

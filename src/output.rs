@@ -75,8 +75,9 @@ pub fn vtk_spheres(world: &World) -> Vec<u8> {
     let (mut pts, mut rad, mut ids, mut types) = (vec![], vec![], vec![], vec![]);
     let (mut vel, mut omega) = (vec![], vec![]);
     let b = &world.bodies;
-    for i in world.alive_seeds() {
-        for (x, r) in world.seed_spheres(i) {
+    for id in world.alive_seeds() {
+        let i = id.index();
+        for (x, r) in world.seed_spheres(id) {
             pts.push(x);
             rad.push(r);
             ids.push(i);
@@ -98,7 +99,7 @@ pub fn vtk_spheres(world: &World) -> Vec<u8> {
 /// three body axes, the seed type and the contact force of the last step (N; gravity not
 /// included). Small: one point per seed.
 pub fn vtk_bodies(world: &World) -> Vec<u8> {
-    let ids: Vec<usize> = world.alive_seeds().collect();
+    let ids: Vec<usize> = world.alive_seeds().map(|i| i.index()).collect();
     let b = &world.bodies;
     let pts: Vec<Vec3> = ids.iter().map(|&i| b.pos[i]).collect();
     let of = |field: &[Vec3]| -> Vec<Vec3> { ids.iter().map(|&i| field[i]).collect() };

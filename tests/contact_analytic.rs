@@ -83,13 +83,18 @@ fn cohesion_force_is_hertz_minus_k_pi_delta_r() {
             .unwrap();
         let q = UnitQuaternion::identity();
         let z = Vec3::zeros();
-        let a = w.add_seed(t, Vec3::new(0.0, 0.0, 0.05), q, z, z).unwrap();
+        let a = w
+            .add_seed(t, Vec3::new(0.0, 0.0, 0.05), q, z, z)
+            .unwrap()
+            .index();
         let b = w
             .add_seed(t, Vec3::new(2.0 * r - delta, 0.0, 0.05), q, z, z)
-            .unwrap();
+            .unwrap()
+            .index();
         let c = w
             .add_seed(t, Vec3::new(0.05, 0.0, r - delta_wall), q, z, z)
-            .unwrap();
+            .unwrap()
+            .index();
         w.update_lists();
         compute_forces(&mut w).unwrap();
         let f = &w.bodies.force;
@@ -485,7 +490,8 @@ fn ball_on_a_steel_plate_decelerates_at_five_sevenths_mu_r_g() {
                     vel,
                     omega,
                 )
-                .unwrap();
+                .unwrap()
+                .index();
             let mut read = |until: f64| {
                 while w.time < until - 0.5 * w.dt {
                     clumpdem::sim::step(&mut w, &mut []).unwrap();

@@ -83,7 +83,7 @@ fn a_squeezed_seed_stops_the_run_or_is_crushed() {
     r.expect("a crushed seed does not stop the run");
     assert_eq!(s.seed_count(), 0);
     let c = &s.crushed()[0];
-    assert_eq!((s.crushed().len(), c.seed), (1, 0));
+    assert_eq!((s.crushed().len(), c.seed.index()), (1, 0));
     assert!(c.pressed_by == "floor" || c.pressed_by == "press", "{c:?}");
     assert!(
         (c.time / 2e-6 - step as f64).abs() < 1.5,

@@ -5,8 +5,7 @@
 
 use clumpdem::clump::ClumpModel;
 use clumpdem::experiments::repose::{build_world, run_repose, ReposeConfig};
-use clumpdem::sim;
-use clumpdem::world::factory::{Factory, FactoryConfig, Region};
+use clumpdem::world::factory::{FactoryConfig, Region};
 use clumpdem::world::World;
 
 /// `f` inside a fresh rayon pool of `threads` threads.
@@ -22,7 +21,7 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 fn state_bits(w: &World) -> Vec<u64> {
     let b = &w.bodies;
     let mut out = vec![w.steps, w.seed_count() as u64];
-    for i in w.alive_seeds() {
+    for i in w.alive_seeds().map(|i| i.index()) {
         let q = b.q[i].coords;
         out.extend(
             b.pos[i]
@@ -62,14 +61,14 @@ fn stepped_pile(steps: usize) -> Pile {
         start: 0.0,
         attempts: 400,
     };
-    let mut factories = [Factory::new(fc, seed_type, 7).unwrap()];
+    w.add_factory(seed_type, fc, 7).unwrap();
     let mut contacts = 0;
     for _ in 0..steps {
-        let s = sim::step(&mut w, &mut factories).unwrap();
+        let s = w.step().unwrap();
         contacts = s.contacts + s.wall_contacts;
     }
     Pile {
-        bits: state_bits(&w),
+        bits: state_bits(w.world()),
         seeds: w.seed_count(),
         contacts,
     }

@@ -273,7 +273,7 @@ fn pour(rebuild_every_step: bool, rolling: RollingModel) -> Vec<Vec3> {
         ..ContactOptions::default()
     };
     let mut w = world_with(5e-6, opts, 0.2);
-    w.rebuild_every_step = rebuild_every_step;
+    w.contacts.rebuild_every_step = rebuild_every_step;
     plate(&mut w);
     w.add_wall(
         "tube",

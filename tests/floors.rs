@@ -194,3 +194,62 @@ fn an_upward_use_is_reported() {
         [("low/mod.rs".to_string(), "high".to_string(), Some(2), 1)]
     );
 }
+
+/// Calls that drive the engine below its front door (`api::Simulation`).
+const BACK_DOORS: [&str; 3] = ["sim::step(", "sim::compute_forces(", "World::new("];
+
+/// The back-door calls in the files under `dirs` (relative to the crate root), outside test
+/// modules and comments: (file, call).
+fn back_doors(root: &Path, dirs: &[&str]) -> Vec<(String, String)> {
+    let mut bad = Vec::new();
+    for d in dirs {
+        let mut files = Vec::new();
+        rust_files(&root.join(d), &mut files);
+        for f in files {
+            let code = code_of(&std::fs::read_to_string(&f).unwrap());
+            for call in BACK_DOORS.iter().filter(|c| code.contains(*c)) {
+                let name = f.strip_prefix(root).unwrap().display().to_string();
+                bad.push((name, call.to_string()));
+            }
+        }
+    }
+    bad
+}
+
+/// Every experiment, study, command, bench, example and the Python package drive the engine
+/// through `api::Simulation`: none builds a `World` or calls the step directly.
+#[test]
+fn harnesses_use_the_one_front_door() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dirs = [
+        "src/experiments",
+        "src/study",
+        "src/cli",
+        "benches",
+        "examples",
+        "python/src",
+    ];
+    let bad = back_doors(root, &dirs);
+    assert!(
+        bad.is_empty(),
+        "calls below api::Simulation (file, call): {bad:#?}"
+    );
+}
+
+/// A planted back-door call is reported.
+#[test]
+fn a_back_door_call_is_reported() {
+    let dir = std::env::temp_dir().join(format!("clumpdem-doors-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("harness")).unwrap();
+    std::fs::write(
+        dir.join("harness/run.rs"),
+        "// sim::step( in a comment\nfn f(w: &mut World) { crate::sim::step(w, &mut []); }\n",
+    )
+    .unwrap();
+    let bad = back_doors(&dir, &["harness"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(
+        bad,
+        [("harness/run.rs".to_string(), "sim::step(".to_string())]
+    );
+}

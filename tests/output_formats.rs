@@ -10,7 +10,7 @@ use clumpdem::material::{Interaction, Material};
 use clumpdem::output::{
     vtk_bodies, vtk_spheres, vtk_walls, SeriesRow, TimeSeries, VtkWriter, SERIES_COLUMNS,
 };
-use clumpdem::world::{ContactOptions, Motion, WallShape, World};
+use clumpdem::world::{BodyId, ContactOptions, Motion, WallShape, World};
 use clumpdem::Vec3;
 use nalgebra::UnitQuaternion;
 
@@ -256,7 +256,7 @@ fn general_world() -> World {
         let o = Vec3::new(2.0 - t, 0.5 * t, 1.0);
         w.add_seed(0, p, q, v, o).unwrap();
     }
-    w.remove_seed(2);
+    w.remove_seed(BodyId(2));
     w
 }
 
@@ -281,7 +281,7 @@ fn reference_path() -> PathBuf {
 fn bodies_frame_round_trips() {
     let w = general_world();
     let v = read_vtk(&vtk_bodies(&w));
-    let ids: Vec<usize> = w.alive_seeds().collect();
+    let ids: Vec<usize> = w.alive_seeds().map(|i| i.index()).collect();
     assert_eq!(ids, [0, 1, 3, 4]);
     assert_eq!(v.header[1], "clumpdem bodies t=0");
     assert_eq!(v.points_type, "float");
@@ -346,9 +346,10 @@ fn spheres_frame_round_trips() {
     let v = read_vtk(&vtk_spheres(&w));
     assert!(v.header[1].starts_with("clumpdem spheres t="));
     let mut k = 0;
-    for i in w.alive_seeds() {
+    for id in w.alive_seeds() {
+        let i = id.index();
         let (p, vel, om) = (w.bodies.pos[i], w.bodies.vel[i], w.bodies.omega[i]);
-        for (x, r) in w.seed_spheres(i) {
+        for (x, r) in w.seed_spheres(id) {
             assert_eq!(v.points[k], <[f64; 3]>::from(x.map(f32_of)));
             assert_eq!(v.field("radius").values[k], f32_of(r));
             assert_eq!(v.field("body_id").values[k], i as f64);

@@ -23,7 +23,7 @@ fn every_seed_leaving_is_counted_once() {
     let unique: BTreeSet<usize> = ids.iter().copied().collect();
     assert_eq!(unique.len(), ids.len(), "a seed counted twice: {ids:?}");
     assert!(ids.len() >= 5, "only {} seeds metered in 2.5 s", ids.len());
-    let left: BTreeSet<usize> = sim.left_domain().iter().map(|l| l.seed).collect();
+    let left: BTreeSet<usize> = sim.left_domain().iter().map(|l| l.seed.index()).collect();
     assert!(
         left.is_subset(&unique),
         "seeds left the domain uncounted: {:?}",
@@ -33,7 +33,7 @@ fn every_seed_leaving_is_counted_once() {
     let below: BTreeSet<usize> = sim
         .seeds()
         .filter(|s| s.position.z < z)
-        .map(|s| s.id)
+        .map(|s| s.id.index())
         .chain(left.iter().copied())
         .collect();
     assert_eq!(

@@ -224,7 +224,7 @@ impl Simulation {
             UnitQuaternion::from_quaternion(q),
             Vec3::from(velocity),
         );
-        id.map_err(value_error)
+        id.map(|i| i.index()).map_err(value_error)
     }
 
     /// Advance one time step; returns the step's contacts, wall contacts, largest overlap (m)
@@ -285,7 +285,10 @@ impl Simulation {
 
     /// Ids of the seeds in the domain, (n,) int64, in the order of the other arrays.
     fn ids<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        ints(py, self.inner.seeds().map(|s| s.id as i64).collect())
+        ints(
+            py,
+            self.inner.seeds().map(|s| s.id.index() as i64).collect(),
+        )
     }
 
     /// Seed type of each seed, (n,) int64.
@@ -334,7 +337,7 @@ impl Simulation {
             .seeds()
             .flat_map(|s| {
                 sim.seed_spheres(s.id)
-                    .map(move |(x, r)| [s.id as f64, x.x, x.y, x.z, r])
+                    .map(move |(x, r)| [s.id.index() as f64, x.x, x.y, x.z, r])
             })
             .collect();
         rows(py, r)
@@ -346,11 +349,14 @@ impl Simulation {
     fn contacts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let cs: Vec<api::Contact> = self.inner.contacts().collect();
         let partner = |c: &api::Contact| match c.partner {
-            Partner::Seed(j) => (j as i64, -1),
+            Partner::Seed(j) => (j.index() as i64, -1),
             Partner::Part(p) => (-1, p.0 as i64),
         };
         let d = PyDict::new(py);
-        d.set_item("seed", ints(py, cs.iter().map(|c| c.seed as i64).collect()))?;
+        d.set_item(
+            "seed",
+            ints(py, cs.iter().map(|c| c.seed.index() as i64).collect()),
+        )?;
         d.set_item(
             "partner_seed",
             ints(py, cs.iter().map(|c| partner(c).0).collect()),
@@ -433,7 +439,10 @@ impl Simulation {
     fn left_domain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let l = self.inner.left_domain();
         let d = PyDict::new(py);
-        d.set_item("seed", ints(py, l.iter().map(|e| e.seed as i64).collect()))?;
+        d.set_item(
+            "seed",
+            ints(py, l.iter().map(|e| e.seed.index() as i64).collect()),
+        )?;
         d.set_item("time", floats(py, l.iter().map(|e| e.time).collect()))?;
         d.set_item("position", rows(py, l.iter().map(|e| e.position).collect()))?;
         d.set_item("velocity", rows(py, l.iter().map(|e| e.velocity).collect()))?;

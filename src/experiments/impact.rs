@@ -4,12 +4,12 @@
 use nalgebra::UnitQuaternion;
 use serde::{Deserialize, Serialize};
 
+use crate::api::{Domain, Simulation, SimulationConfig};
 use crate::clump::ClumpModel;
 use crate::contact::law::RollingModel;
 use crate::error::{check_positive, check_range, Result};
 use crate::material::{hertz_contact_time, Interaction, Material};
-use crate::sim;
-use crate::world::{ContactOptions, Motion, WallShape, World};
+use crate::world::{ContactOptions, Motion, WallShape};
 use crate::Vec3;
 
 /// What the sphere hits.
@@ -209,8 +209,13 @@ pub fn run_impact(cfg: &ImpactConfig) -> Result<ImpactResult> {
     let dt = hertz_contact_time(m_eff, r_eff, youngs_eff, cfg.speed) / cfg.steps_per_contact;
     let mut options = cfg.options;
     options.rolling.model = RollingModel::None;
-    let mut world = World::new(dt, 0.2 * cfg.radius, options)?;
-    world.gravity = Vec3::zeros();
+    let mut world = Simulation::new(SimulationConfig {
+        domain: Domain::laboratory(),
+        time_step: dt,
+        skin: 0.2 * cfg.radius,
+        gravity: [0.0; 3],
+        contact: options,
+    })?;
     world.add_material(seed_mat)?;
     world.add_material(wall_mat)?;
     world.set_interaction(it("sphere", "sphere"))?;
@@ -232,37 +237,31 @@ pub fn run_impact(cfg: &ImpactConfig) -> Result<ImpactResult> {
                 Motion::fixed(),
             )?;
             let v = Vec3::new(cfg.speed * th.sin(), 0.0, -cfg.speed * th.cos());
-            world.add_seed(
-                st,
-                Vec3::new(0.0, 0.0, cfg.radius + gap),
-                q,
-                v,
-                Vec3::zeros(),
-            )?;
+            world.add_seed(st, Vec3::new(0.0, 0.0, cfg.radius + gap), q, v)?;
         }
         Target::Sphere => {
             let v = Vec3::new(cfg.speed * th.sin(), 0.0, -cfg.speed * th.cos()) * 0.5;
             let h = cfg.radius + 0.5 * gap;
-            world.add_seed(st, Vec3::new(0.0, 0.0, h), q, v, Vec3::zeros())?;
-            world.add_seed(st, Vec3::new(0.0, 0.0, -h), q, -v, Vec3::zeros())?;
+            world.add_seed(st, Vec3::new(0.0, 0.0, h), q, v)?;
+            world.add_seed(st, Vec3::new(0.0, 0.0, -h), q, -v)?;
         }
     }
-    let v0 = world.bodies.vel[0];
+    let v0 = world.world().bodies.vel[0];
     let (mut max_overlap, mut max_force) = (0.0f64, 0.0f64);
     let (mut first, mut last) = (None, 0u64);
     let limit = (20.0 * cfg.steps_per_contact) as u64 + 1000;
     for _ in 0..limit {
-        let s = sim::step(&mut world, &mut [])?;
+        let s = world.step()?;
         if s.contacts + s.wall_contacts > 0 {
-            first.get_or_insert(world.steps);
-            last = world.steps;
+            first.get_or_insert(world.steps());
+            last = world.steps();
             max_overlap = max_overlap.max(s.max_overlap);
             max_force = max_force.max(s.max_normal_force);
         } else if first.is_some() {
             break;
         }
     }
-    let v1 = world.bodies.vel[0];
+    let v1 = world.world().bodies.vel[0];
     let scale = match cfg.target {
         Target::Wall => 1.0,
         Target::Sphere => 2.0, // each sphere carries half the relative velocity
@@ -275,7 +274,7 @@ pub fn run_impact(cfg: &ImpactConfig) -> Result<ImpactResult> {
         contact_time_s: first.map_or(0.0, |f| (last - f + 1) as f64 * dt),
         restitution: -vn1 / vn0,
         tangential_restitution: oblique.then(|| v1.x / v0.x),
-        rebound_angular_velocity: oblique.then(|| world.bodies.omega[0].norm()),
+        rebound_angular_velocity: oblique.then(|| world.world().bodies.omega[0].norm()),
         hertz,
         time_step_s: dt,
     })

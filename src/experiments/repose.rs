@@ -8,15 +8,15 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::api::{Domain, PartId, SeedTypeId, Simulation, SimulationConfig};
 use crate::clump::ClumpModel;
 use crate::config::{to_toml, Provenance};
 use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{seed_wall_time_step, Interaction, Material, TimeStepConfig};
 use crate::measure::{measure_pile, MeasureConfig, Measurement, PileSphere};
 use crate::output::{SeriesRow, TimeSeries, VtkWriter};
-use crate::sim;
-use crate::world::factory::{Factory, FactoryConfig, Region};
-use crate::world::{ContactOptions, Motion, WallId, WallShape, World};
+use crate::world::factory::{FactoryConfig, Region};
+use crate::world::{BodyId, ContactOptions, Motion, WallShape, World};
 use crate::Vec3;
 
 /// Where the seed model comes from.
@@ -371,21 +371,22 @@ pub struct Progress {
     pub kinetic_energy_per_seed: f64,
 }
 
-/// Build the world of the experiment: materials, plate, cylinder, seed type.
+/// Build the simulation of the experiment: materials, plate, cylinder, seed type; returns it
+/// with the seed type, the cylinder, the time step and the stable time step (s).
 pub fn build_world(
     cfg: &ReposeConfig,
     clump: &ClumpModel,
-) -> Result<(World, usize, WallId, f64, f64)> {
+) -> Result<(Simulation, SeedTypeId, PartId, f64, f64)> {
     let (w, types, cyl, dt, stable) = build_world_mixed(cfg, std::slice::from_ref(clump))?;
     Ok((w, types[0], cyl, dt, stable))
 }
 
-/// Build the world with one seed type per clump (a size distribution); the time step follows
-/// the lightest clump and the skin the smallest sphere.
+/// Build the simulation with one seed type per clump (a size distribution); the time step
+/// follows the lightest clump and the skin the smallest sphere.
 pub fn build_world_mixed(
     cfg: &ReposeConfig,
     clumps: &[ClumpModel],
-) -> Result<(World, Vec<usize>, WallId, f64, f64)> {
+) -> Result<(Simulation, Vec<SeedTypeId>, PartId, f64, f64)> {
     let clump = clumps
         .iter()
         .min_by(|a, b| a.mass.total_cmp(&b.mass))
@@ -399,7 +400,13 @@ pub fn build_world_mixed(
         cfg.contact.attractive,
     )?;
     let skin = cfg.skin_fraction * clump.min_radius();
-    let mut w = World::new(dt, skin, cfg.contact)?;
+    let mut w = Simulation::new(SimulationConfig {
+        domain: Domain::laboratory(),
+        time_step: dt,
+        skin,
+        contact: cfg.contact,
+        ..SimulationConfig::default()
+    })?;
     let seed_name = cfg.seed_material.name.clone();
     w.add_material(cfg.seed_material.clone())?;
     w.add_material(cfg.steel.clone())?;
@@ -441,17 +448,19 @@ pub fn build_world_mixed(
     Ok((w, types, cyl, dt, stable))
 }
 
-/// Remove seeds that fell off the plate; returns how many.
-fn remove_lost(w: &mut World, plate_half: f64) -> usize {
-    let lost: Vec<usize> = w
+/// Remove the seeds that fell off the plate (below it, or more than 50 mm beyond its edge);
+/// returns how many.
+pub fn remove_lost(sim: &mut Simulation, plate_half: f64) -> usize {
+    let w = sim.world();
+    let lost: Vec<BodyId> = w
         .alive_seeds()
         .filter(|&i| {
-            let p = w.bodies.pos[i];
+            let p = w.bodies.pos[i.index()];
             p.z < -0.02 || p.x.abs() > plate_half + 0.05 || p.y.abs() > plate_half + 0.05
         })
         .collect();
     for &i in &lost {
-        w.remove_seed(i);
+        sim.remove_seed(i);
     }
     lost.len()
 }
@@ -459,8 +468,10 @@ fn remove_lost(w: &mut World, plate_half: f64) -> usize {
 /// Height of the highest seed's bounding sphere top (m): once the lifted cylinder's rim is
 /// above it, the rest of the lift touches nothing and the pile may be declared at rest.
 fn pile_top(w: &World) -> f64 {
+    let b = &w.bodies;
     w.alive_seeds()
-        .map(|i| w.bodies.pos[i].z + w.seed_types[w.bodies.seed_type[i] as usize].bounding_radius)
+        .map(|i| i.index())
+        .map(|i| b.pos[i].z + w.seed_types[b.seed_type[i] as usize].bounding_radius)
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -483,7 +494,8 @@ pub fn pile_spheres(w: &World) -> Vec<PileSphere> {
 pub fn centre_radius_quantile(w: &World, axis: [f64; 2], q: f64) -> f64 {
     let mut d: Vec<f64> = w
         .alive_seeds()
-        .map(|i| (w.bodies.pos[i].x - axis[0]).hypot(w.bodies.pos[i].y - axis[1]))
+        .map(|i| w.bodies.pos[i.index()])
+        .map(|p| (p.x - axis[0]).hypot(p.y - axis[1]))
         .collect();
     d.sort_by(f64::total_cmp);
     match d.len() {
@@ -512,10 +524,9 @@ pub fn run_repose_mixed(
 ) -> Result<(ReposeResult, Measurement)> {
     cfg.validate()?;
     let start = Instant::now();
-    let (mut w, types, cyl, dt, stable) = build_world_mixed(cfg, clumps)?;
+    let (mut sim, types, cyl, dt, stable) = build_world_mixed(cfg, clumps)?;
     let clump = &clumps[0];
-    let fc = cfg.factory_config();
-    let mut factories = [Factory::with_types(fc, &types, cfg.seed)?];
+    let factory = sim.add_factory_mixed(&types, cfg.factory_config(), cfg.seed)?;
     let mut vtk = match out_dir {
         Some(d) if cfg.vtk_interval > 0.0 => Some(VtkWriter::new(&d.join("vtk"))?),
         _ => None,
@@ -537,19 +548,20 @@ pub fn run_repose_mixed(
     let mut settled = false;
     let mut next_spheres = cfg.vtk_sphere_interval;
     loop {
-        let last = sim::step(&mut w, &mut factories)?;
-        if let Some(v) = vtk.as_mut().filter(|_| w.steps % vtk_every == 0) {
-            let spheres = cfg.vtk_sphere_interval > 0.0 && w.time >= next_spheres - 0.5 * dt;
+        let last = sim.step()?;
+        if let Some(v) = vtk.as_mut().filter(|_| sim.steps() % vtk_every == 0) {
+            let spheres = cfg.vtk_sphere_interval > 0.0 && sim.time() >= next_spheres - 0.5 * dt;
             if spheres {
                 next_spheres += cfg.vtk_sphere_interval;
             }
-            v.write(&w, spheres)?;
+            v.write(sim.world(), spheres)?;
         }
-        if w.steps % check_every != 0 {
+        if sim.steps() % check_every != 0 {
             continue;
         }
-        crate::stop::check("repose run", w.time)?;
-        lost += remove_lost(&mut w, cfg.plate_half_size);
+        crate::stop::check("repose run", sim.time())?;
+        lost += remove_lost(&mut sim, cfg.plate_half_size);
+        let w = sim.world();
         let n = w.seed_count().max(1);
         let ke = w.kinetic_energy() / n as f64;
         if let Some(s) = series.as_mut() {
@@ -562,7 +574,7 @@ pub fn run_repose_mixed(
                 seeds: w.seed_count(),
                 sleeping: w.sleeping_seeds(),
                 listed_pairs: w.listed_pairs(),
-                blocks_built: w.blocks_built,
+                blocks_built: w.contacts.blocks_built,
                 steps: w.steps,
                 wall_s: start.elapsed().as_secs_f64(),
             })?;
@@ -582,7 +594,7 @@ pub fn run_repose_mixed(
         });
         match phase {
             Phase::Fill => {
-                let filled = factories[0].done();
+                let filled = sim.factory_done(factory);
                 if (filled && calm_checks >= 3) || w.time >= cfg.settle.fill_cap {
                     lift_start = w.time;
                     let lift = Motion::translate(
@@ -590,16 +602,16 @@ pub fn run_repose_mixed(
                         w.time,
                         w.time + lift_time,
                     );
-                    w.walls.set_motion(cyl, lift)?;
+                    sim.set_part_motion(cyl, lift)?;
                     phase = Phase::Lift;
                     if let Some(v) = vtk.as_mut() {
-                        v.write(&w, true)?; // the filled cylinder, every sphere
+                        v.write(sim.world(), true)?; // the filled cylinder, every sphere
                     }
                 }
             }
             Phase::Lift => {
-                let rim = w.walls.displacement(cyl).z;
-                if w.time >= lift_start + lift_time || rim > pile_top(&w) + w.skin {
+                let rim = sim.part_displacement(cyl).z;
+                if w.time >= lift_start + lift_time || rim > pile_top(w) + w.skin {
                     phase = Phase::Settle;
                 }
             }
@@ -614,12 +626,13 @@ pub fn run_repose_mixed(
             }
         }
     }
+    let w = sim.world();
     if let Some(v) = vtk.as_mut() {
-        v.write(&w, true)?; // the pile, every sphere
+        v.write(w, true)?; // the pile, every sphere
     }
     let mut mcfg = cfg.measure.clone();
     mcfg.plate_z_m = 0.0;
-    let m = measure_pile(&pile_spheres(&w), &mcfg)?;
+    let m = measure_pile(&pile_spheres(w), &mcfg)?;
     let result = ReposeResult {
         angle_deg: m.angle_deg,
         angle_sd_deg: m.angle_sd_deg,
@@ -627,8 +640,8 @@ pub fn run_repose_mixed(
         surface_angle_deg: m.surface.angle_deg,
         pile_height_m: m.pile_height_m,
         pile_base_radius_m: m.pile_base_radius_m,
-        pile_r95_centres_m: centre_radius_quantile(&w, m.axis_xy_m, 0.95),
-        seeds: factories[0].created,
+        pile_r95_centres_m: centre_radius_quantile(w, m.axis_xy_m, 0.95),
+        seeds: sim.factory_created(factory),
         seeds_lost: lost,
         steps: w.steps,
         time_step_s: dt,

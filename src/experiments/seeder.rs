@@ -724,7 +724,10 @@ fn finish(
         counted: events.len(),
         created: sim.seeds_created(),
         left_domain: left.len(),
-        left_uncounted: left.iter().filter(|l| !counted.contains(&l.seed)).count(),
+        left_uncounted: left
+            .iter()
+            .filter(|l| !counted.contains(&l.seed.index()))
+            .count(),
         crushed: sim.crushed().to_vec(),
         steps,
         time_step_s: sim.time_step(),

@@ -2,7 +2,7 @@
 //! names the step, the body, what it touches and where it is.
 
 use crate::error::{Error, Result};
-use crate::world::World;
+use crate::world::{BodyId, World};
 use crate::Vec3;
 
 /// The first contact of a step deeper than allowed: the body named, what it touches, how deep.
@@ -29,8 +29,8 @@ pub(super) use ContactPartner as Partner;
 /// A seed crushed between parts that move against each other (`ContactOptions::crush_speed`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Crushed {
-    /// Its body index.
-    pub body: usize,
+    /// Its body.
+    pub body: BodyId,
     /// What it was pressed against when its overlap passed the limit.
     pub partner: ContactPartner,
     /// That overlap (m).
@@ -50,13 +50,13 @@ pub(super) fn crush(world: &mut World, w: &Worst) -> Option<Crushed> {
         return None;
     }
     let c = Crushed {
-        body: i,
+        body: BodyId(w.body),
         partner: w.partner,
         overlap: w.delta,
         position: world.bodies.pos[i],
         speed,
     };
-    world.remove_seed(i);
+    world.remove_seed(BodyId(w.body));
     Some(c)
 }
 
@@ -92,11 +92,12 @@ pub(super) fn check_finite(world: &World) -> Result<()> {
     let zero = |v: &Vec3| (v * 0.0).sum();
     let flags = world
         .alive_seeds()
+        .map(|id| id.index())
         .map(|i| zero(&b.pos[i]) + zero(&b.vel[i]) + zero(&b.ang_mom[i]));
     if flags.sum::<f64>() == 0.0 {
         return Ok(());
     }
-    for i in world.alive_seeds() {
+    for i in world.alive_seeds().map(|id| id.index()) {
         let ok = b.pos[i]
             .iter()
             .chain(b.vel[i].iter())

@@ -14,8 +14,11 @@ pub(super) fn gather(world: &mut World, kick: Option<f64>) {
     use rayon::prelude::*;
     let g = world.gravity;
     let b = &mut world.bodies;
-    let (pairs, wall_pairs) = (&world.pairs, &world.wall_pairs);
-    let (incidence, wall_incidence) = (&world.incidence, &world.wall_incidence);
+    let (pairs, wall_pairs) = (&world.contacts.seed_blocks, &world.contacts.wall_blocks);
+    let (incidence, wall_incidence) = (
+        &world.contacts.seed_incidence,
+        &world.contacts.wall_incidence,
+    );
     let (mass, rot, inertia, alive, asleep) = (&b.mass, &b.rot, &b.inertia, &b.alive, &b.asleep);
     let loads = (
         &mut b.force,
@@ -60,7 +63,7 @@ pub(super) fn gather(world: &mut World, kick: Option<f64>) {
     let walls = &mut world.walls;
     walls.force.iter_mut().for_each(|f| *f = Vec3::zeros());
     walls.torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-    for blk in &world.wall_pairs {
+    for blk in &world.contacts.wall_blocks {
         let w = blk.key.0 as usize;
         walls.force[w] -= blk.total.force;
         walls.torque[w] += blk.total.torque_b;

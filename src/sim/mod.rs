@@ -81,11 +81,11 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
         .map(|(w, pose)| WallState::of(w, pose, world.time))
         .collect();
     let mut snaps = SNAPS.take();
-    snapshot(&world.bodies, &world.seed_types, &mut snaps);
+    snapshot(&world.bodies, world.seed_types.as_slice(), &mut snaps);
     let ctx = Ctx {
         snaps: &snaps,
-        centers: &world.sphere_centers,
-        radii: &world.sphere_radii,
+        centers: &world.seed_types.sphere_centers,
+        radii: &world.seed_types.sphere_radii,
         coeffs: &world.materials.coeffs,
         walls: world.walls.as_slice(),
         walls_now: &walls_now,
@@ -94,8 +94,12 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
     };
-    let seeds = each_block(&mut world.pairs, |blk, s| seed_block(&ctx, blk, s));
-    let walls = each_block(&mut world.wall_pairs, |blk, s| wall_block(&ctx, blk, s));
+    let seeds = each_block(&mut world.contacts.seed_blocks, |blk, s| {
+        seed_block(&ctx, blk, s)
+    });
+    let walls = each_block(&mut world.contacts.wall_blocks, |blk, s| {
+        wall_block(&ctx, blk, s)
+    });
     SNAPS.set(snaps);
     gather(world, kick);
     let stats = StepStats {

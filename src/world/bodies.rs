@@ -7,10 +7,31 @@ use nalgebra::{Matrix3, UnitQuaternion};
 use rapier3d_f64::dynamics::RigidBodyHandle;
 use rapier3d_f64::geometry::ColliderHandle;
 
+use serde::{Deserialize, Serialize};
+
 use crate::contact::fine_search::BuiltPose;
 use crate::Vec3;
 
-/// Flat per-body state (structure of arrays); index = body id.
+/// A seed body of a world: its index in the flat body arrays, in the order added (an id is
+/// never reused: a removed body keeps its entry, not alive).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct BodyId(pub u32);
+
+impl BodyId {
+    /// The index of the body in the per-body arrays.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl std::fmt::Display for BodyId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// Flat per-body state (structure of arrays); index = `BodyId::index`.
 #[derive(Clone, Debug, Default)]
 pub struct Bodies {
     /// Seed type of each body.
@@ -62,6 +83,11 @@ pub struct Bodies {
 }
 
 impl Bodies {
+    /// Whether body `id` exists and is still in the world.
+    pub fn is_alive(&self, id: BodyId) -> bool {
+        self.alive.get(id.index()).copied().unwrap_or(false)
+    }
+
     /// Pose of body b in body a's frame: x_a = rot x_b + shift.
     #[inline]
     pub fn relative_pose(&self, a: usize, b: usize) -> BuiltPose {
@@ -94,7 +120,7 @@ pub(crate) struct NewBody {
 impl Bodies {
     /// Add a body (unloaded, awake, its path zero, synchronised at its initial pose); returns
     /// its id. The one place bodies are added: every array grows by one entry.
-    pub(crate) fn push(&mut self, n: NewBody) -> usize {
+    pub(crate) fn push(&mut self, n: NewBody) -> BodyId {
         let rot = n.q.to_rotation_matrix().into_inner();
         let ang_mom = rot * n.inertia.component_mul(&(rot.transpose() * n.omega));
         self.seed_type.push(n.seed_type);
@@ -120,6 +146,6 @@ impl Bodies {
         self.collider.push(n.collider);
         self.asleep.push(false);
         self.calm_steps.push(0);
-        self.pos.len() - 1
+        BodyId(self.pos.len() as u32 - 1)
     }
 }

@@ -28,6 +28,53 @@ use crate::contact::fine_search::{
 use crate::world::walls::WallShape;
 use crate::Vec3;
 
+/// The contact lists of a world: the sphere pairs within the skin, one block per candidate
+/// pair of seeds and one per candidate (wall, seed), sorted by key; which blocks each body takes
+/// part in; the validity record of every candidate; and the upkeep counters.
+#[derive(Clone, Debug, Default)]
+pub struct ContactLists {
+    /// Sphere pairs of touching-or-near seeds, one block per seed pair (sorted by key).
+    pub seed_blocks: Vec<PairBlock<SpherePair>>,
+    /// Sphere-wall pairs, one block per (wall, seed) (sorted by key).
+    pub wall_blocks: Vec<PairBlock<WallPair>>,
+    /// Which seed-seed blocks each body takes part in.
+    pub seed_incidence: Incidence,
+    /// Which wall blocks each body takes part in.
+    pub wall_incidence: Incidence,
+    /// Validity records of the seed-pair blocks, one per candidate pair.
+    pub(crate) seed_watch: Records,
+    /// Validity records of the wall blocks, one per candidate pair.
+    pub(crate) wall_watch: Records,
+    /// Steps whose list update changed a block.
+    pub rebuilds: u64,
+    /// Blocks (seed pairs or wall-seed pairs) searched so far.
+    pub blocks_built: u64,
+    /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
+    pub rebuild_every_step: bool,
+    /// False until the first build, and after a wall was added.
+    pub(crate) valid: bool,
+}
+
+impl ContactLists {
+    /// Listed sphere pairs (seed-seed and seed-wall) the contact loop tests each step.
+    pub fn listed_pairs(&self) -> usize {
+        self.seed_blocks
+            .iter()
+            .map(|b| b.pairs.len())
+            .sum::<usize>()
+            + self
+                .wall_blocks
+                .iter()
+                .map(|b| b.pairs.len())
+                .sum::<usize>()
+    }
+
+    /// Force a full rebuild at the next update (the walls changed).
+    pub(crate) fn invalidate(&mut self) {
+        self.valid = false;
+    }
+}
+
 /// A candidate pair: (seed a, seed b) with a < b, or (wall, seed).
 type Key = (u32, u32);
 
@@ -153,7 +200,7 @@ impl Watch {
 impl World {
     /// Keep the contact lists valid (see the module text). Returns whether any block changed.
     pub fn update_lists(&mut self) -> bool {
-        if !self.lists_valid || self.rebuild_every_step {
+        if !self.contacts.valid || self.contacts.rebuild_every_step {
             self.rebuild_lists();
             return true;
         }
@@ -163,7 +210,7 @@ impl World {
     /// Rebuild every list from scratch.
     pub fn rebuild_lists(&mut self) {
         self.refresh(true);
-        self.lists_valid = true;
+        self.contacts.valid = true;
     }
 
     /// Largest distance any point of wall `w` may have moved since pose `from` (m).
@@ -195,7 +242,7 @@ impl World {
         let b = &mut self.bodies;
         let (pos, q, alive, seed_type) = (&b.pos, &b.q, &b.alive, &b.seed_type);
         let (ref_pos, ref_q) = (&b.ref_pos, &b.ref_q);
-        let (types, margin) = (&self.seed_types, self.margin);
+        let (types, margin) = (self.seed_types.as_slice(), self.margin);
         let mut resync = vec![false; pos.len()];
         (&mut b.path, &mut b.last_pos, &mut b.last_q, &mut resync)
             .into_par_iter()
@@ -217,7 +264,7 @@ impl World {
 
     fn refresh(&mut self, full: bool) -> bool {
         let n = self.bodies.pos.len();
-        let mut fresh = std::mem::take(&mut self.fresh);
+        let mut fresh = std::mem::take(&mut self.rapier.fresh);
         fresh.resize(n, false);
         let resync = self.advance_paths(full, &fresh);
         let mesh_moved = (0..self.walls.len()).any(|w| {
@@ -225,15 +272,16 @@ impl World {
                 && self.wall_displacement(w, &self.walls.sync[w]) > self.margin
         });
         let added = fresh.iter().any(|f| *f);
-        let removed = self.sync_needed;
+        let removed = self.rapier.sync_needed;
         let synced = full || removed || mesh_moved || resync.iter().any(|r| *r);
         if synced {
             self.mark_synced(&resync);
         }
         // the broad phase (serial, on this thread) and the seed blocks' stale check (on the
         // pool) at once
-        let (rapier, watch) = (&mut self.rapier, &mut self.watch);
-        let (bodies, types, wall_pose) = (&self.bodies, &self.seed_types, &self.walls.pose);
+        let (rapier, watch) = (&mut self.rapier, &mut self.contacts.seed_watch);
+        let (bodies, types, wall_pose) =
+            (&self.bodies, self.seed_types.as_slice(), &self.walls.pose);
         let mut check = || stale_seed_keys(watch, bodies, types, full);
         let (events, stale) = match synced {
             true => rayon::join(
@@ -247,15 +295,15 @@ impl World {
         let (seed_change, wall_change) = if full || added || removed {
             let (seeds, walls) = self.candidate_keys();
             (
-                self.watch.change_to(&seeds),
-                self.wall_watch.change_to(&walls),
+                self.contacts.seed_watch.change_to(&seeds),
+                self.contacts.wall_watch.change_to(&walls),
             )
         } else if events {
             self.event_changes()
         } else {
             Default::default()
         };
-        let built_before = self.blocks_built;
+        let built_before = self.contacts.blocks_built;
         let half = 0.5 * self.skin;
         let wall_moved: Vec<bool> = (0..self.walls.len())
             .map(|w| full || self.wall_displacement(w, &self.walls.reference[w]) > half)
@@ -268,18 +316,18 @@ impl World {
             }
         }
         // also when bodies were added: every body needs its (possibly empty) entry range
-        if seeds || self.incidence.starts.len() != n + 1 {
-            self.incidence = Incidence::of(&self.pairs, n, true);
+        if seeds || self.contacts.seed_incidence.starts.len() != n + 1 {
+            self.contacts.seed_incidence = Incidence::of(&self.contacts.seed_blocks, n, true);
         }
-        if walls || self.wall_incidence.starts.len() != n + 1 {
-            self.wall_incidence = Incidence::of(&self.wall_pairs, n, false);
+        if walls || self.contacts.wall_incidence.starts.len() != n + 1 {
+            self.contacts.wall_incidence = Incidence::of(&self.contacts.wall_blocks, n, false);
         }
         fresh.fill(false);
-        self.fresh = fresh;
-        if self.blocks_built > built_before {
-            self.rebuilds += 1;
+        self.rapier.fresh = fresh;
+        if self.contacts.blocks_built > built_before {
+            self.contacts.rebuilds += 1;
         }
-        self.blocks_built > built_before
+        self.contacts.blocks_built > built_before
     }
 
     /// The candidate keys in seed and wall ids, sorted: seed pairs from the broad phase; every
@@ -331,8 +379,8 @@ impl World {
                 continue;
             };
             let (change, records) = match is_seed_pair {
-                true => (&mut seeds, &self.watch),
-                false => (&mut walls, &self.wall_watch),
+                true => (&mut seeds, &self.contacts.seed_watch),
+                false => (&mut walls, &self.contacts.wall_watch),
             };
             match (r.candidates.contains(&pair), records.contains(key)) {
                 (true, false) => change.added.push(key),
@@ -347,13 +395,13 @@ impl World {
     /// build those of new candidates and drop those of lost ones. Returns whether the block list
     /// changed shape.
     fn refresh_seed_blocks(&mut self, stale: Vec<Key>, change: &KeyChange) -> bool {
-        let mut watch = take(&mut self.watch);
-        let mut blocks = take(&mut self.pairs);
+        let mut watch = take(&mut self.contacts.seed_watch);
+        let mut blocks = take(&mut self.contacts.seed_blocks);
         let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
             self.build_seed_block(k, old)
         });
-        (self.watch, self.pairs) = (watch, blocks);
-        self.blocks_built += n as u64;
+        (self.contacts.seed_watch, self.contacts.seed_blocks) = (watch, blocks);
+        self.contacts.blocks_built += n as u64;
         shape
     }
 
@@ -361,16 +409,19 @@ impl World {
     /// changed, follow them. Returns whether the block list changed shape.
     fn refresh_wall_blocks(&mut self, change: &KeyChange, wall_moved: &[bool]) -> bool {
         let path = &self.bodies.path;
-        let stale: Vec<Key> = (self.wall_watch.hot.iter())
+        let stale: Vec<Key> = (self.contacts.wall_watch.hot.iter())
             .filter(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
             .map(|h| h.key)
             .collect();
-        let (mut watch, mut blocks) = (take(&mut self.wall_watch), take(&mut self.wall_pairs));
+        let (mut watch, mut blocks) = (
+            take(&mut self.contacts.wall_watch),
+            take(&mut self.contacts.wall_blocks),
+        );
         let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 16, |k, old| {
             self.build_wall_block(k, old)
         });
-        (self.wall_watch, self.wall_pairs) = (watch, blocks);
-        self.blocks_built += n as u64;
+        (self.contacts.wall_watch, self.contacts.wall_blocks) = (watch, blocks);
+        self.contacts.blocks_built += n as u64;
         shape
     }
 
@@ -417,7 +468,10 @@ impl World {
         let tb = &self.seed_types[bd.seed_type[ib] as usize];
         let coeff = self.materials.pair_index(ta.material, tb.material);
         let (fa, fb) = (ta.first_sphere as u32, tb.first_sphere as u32);
-        let (c, r) = (&self.sphere_centers, &self.sphere_radii);
+        let (c, r) = (
+            &self.seed_types.sphere_centers,
+            &self.seed_types.sphere_radii,
+        );
         let pairs: Vec<SpherePair> = local
             .iter()
             .map(|&(i, j)| {
@@ -492,8 +546,8 @@ impl World {
             |c, r| near(&(pos + rot * c), r),
             |k| {
                 let s = first + k as usize;
-                let x = pos + rot * self.sphere_centers[s];
-                if let Some(hit) = wall.hit(pose, &x, self.sphere_radii[s], reach) {
+                let x = pos + rot * self.seed_types.sphere_centers[s];
+                if let Some(hit) = wall.hit(pose, &x, self.seed_types.sphere_radii[s], reach) {
                     pairs.push(WallPair {
                         sphere: s as u32,
                         gap: gap_down(hit.gap),
@@ -517,7 +571,7 @@ impl World {
             }
         }
         self.walls.sync.clone_from(&self.walls.pose);
-        self.sync_needed = false;
+        self.rapier.sync_needed = false;
     }
 }
 

@@ -224,7 +224,7 @@ pub fn fits(world: &World, seed_type: usize, p: &Vec3, q: &UnitQuaternion<f64>) 
     // `spheres_overlap` passes over seeds whose bounding spheres are apart
     if world
         .alive_seeds()
-        .any(|i| spheres_overlap(&probe, &world.view(i)))
+        .any(|i| spheres_overlap(&probe, &world.view(i.index())))
     {
         return false;
     }

@@ -1,12 +1,14 @@
-//! The world: Rapier's sets (one rigid body with one compound collider of balls per seed,
-//! colliders for machine meshes, the broad phase), the flat state arrays the contact loop and
-//! the integrator work on, the walls and the contact lists.
+//! The world: a handful of typed sets, each in its own file — [`SeedTypes`], [`Bodies`]
+//! ([`BodyId`]), [`Walls`] ([`WallId`]), [`MaterialTable`] ([`MaterialId`]), [`ContactLists`] —
+//! and Rapier's sets (one rigid body with one compound collider of balls per seed, colliders
+//! for machine meshes, the broad phase). Experiments reach it through `api::Simulation`.
 
 mod bodies;
 mod contact_lists;
 pub mod factory;
 pub mod material_table;
 pub mod motion;
+pub mod seed_types;
 mod sleep;
 pub mod stl;
 pub mod wall_set;
@@ -24,16 +26,17 @@ use rapier3d_f64::parry::math::{Pose, Vector as PVec};
 use serde::{Deserialize, Serialize};
 
 use crate::clump::ClumpModel;
-use crate::contact::fine_search::{BodyView, Incidence, PairBlock, SpherePair, WallPair};
+use crate::contact::fine_search::BodyView;
 use crate::contact::law::RollingOptions;
-use crate::contact::tree::SphereTree;
 use crate::error::{check_positive, check_range, field, Error, Result};
 use crate::material::{AttractiveForce, Interaction, Material, PairCoefficients};
 use crate::Vec3;
-pub use bodies::Bodies;
 use bodies::NewBody;
+pub use bodies::{Bodies, BodyId};
+pub use contact_lists::ContactLists;
 pub use material_table::{MaterialId, MaterialTable};
 pub use motion::{Motion, WallPose};
+pub use seed_types::{SeedType, SeedTypes};
 pub use wall_set::{WallId, Walls};
 pub use walls::{Wall, WallShape, WallSpec};
 
@@ -151,31 +154,6 @@ impl Default for ContactOptions {
 /// Default broad-phase margin, in skins.
 pub const DEFAULT_MARGIN_SKINS: f64 = 2.0;
 
-/// A kind of seed: its clump and material, with the flat tables the contact loop uses.
-#[derive(Clone, Debug)]
-pub struct SeedType {
-    /// Name.
-    pub name: String,
-    /// The clump model (all spheres).
-    pub clump: ClumpModel,
-    /// Material index.
-    pub material: usize,
-    /// Offset of this type's surface spheres in the world's flat sphere table.
-    pub first_sphere: usize,
-    /// Number of surface spheres.
-    pub sphere_count: usize,
-    /// Bounding-sphere tree of the surface spheres in the body frame.
-    pub tree: SphereTree,
-    /// Bounding radius about the centre of mass (m).
-    pub bounding_radius: f64,
-    /// Smallest principal inertia (kg m^2).
-    pub min_inertia: f64,
-    /// Half extents of the body-frame box holding every sphere (m).
-    pub half_extents: Vec3,
-    /// The Rapier compound shape of the surface balls, shared by every seed of the type.
-    pub shape: SharedShape,
-}
-
 /// Who owns a Rapier collider.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Owner {
@@ -194,6 +172,10 @@ struct RapierParts {
     owners: Vec<Option<Owner>>,
     removed: Vec<ColliderHandle>,
     wall_colliders: Vec<Option<ColliderHandle>>,
+    /// Bodies added since the last update (synced and searched at the next one).
+    fresh: Vec<bool>,
+    /// A seed was removed: the broad phase must be updated.
+    sync_needed: bool,
 }
 
 /// The simulated world.
@@ -210,44 +192,19 @@ pub struct World {
     pub options: ContactOptions,
     /// Materials, their interactions and pair coefficients.
     pub materials: MaterialTable,
-    /// Seed types.
-    pub seed_types: Vec<SeedType>,
-    /// Surface-sphere centres of all seed types, body frame (flat).
-    pub sphere_centers: Vec<Vec3>,
-    /// Surface-sphere radii (flat).
-    pub sphere_radii: Vec<f64>,
+    /// Seed types and their surface spheres.
+    pub seed_types: SeedTypes,
     /// Body state.
     pub bodies: Bodies,
     /// Walls: shapes, motions, poses, paths and loads.
     pub walls: Walls,
+    /// The contact lists: sphere-pair blocks, who takes part in which, validity records.
+    pub contacts: ContactLists,
     rapier: RapierParts,
-    /// Sphere pairs of touching-or-near bodies, one block per body pair (sorted by key).
-    pub pairs: Vec<PairBlock<SpherePair>>,
-    /// Sphere-wall pairs, one block per (wall, body) (sorted by key).
-    pub wall_pairs: Vec<PairBlock<WallPair>>,
-    /// Which seed-seed blocks each body takes part in.
-    pub incidence: Incidence,
-    /// Which wall blocks each body takes part in.
-    pub wall_incidence: Incidence,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
     pub steps: u64,
-    /// Steps whose list update changed a block.
-    pub rebuilds: u64,
-    /// Blocks (body pairs or wall-body pairs) searched so far.
-    pub blocks_built: u64,
-    /// Validity records of the seed-pair blocks, one per candidate pair.
-    watch: contact_lists::Records,
-    /// Validity records of the wall blocks, one per candidate pair.
-    wall_watch: contact_lists::Records,
-    /// Rebuild the lists every step (for testing that the Verlet list misses nothing).
-    pub rebuild_every_step: bool,
-    pub(crate) lists_valid: bool,
-    /// Bodies added since the last update (synced and searched at the next one).
-    fresh: Vec<bool>,
-    /// A seed was removed: the broad phase must be updated.
-    sync_needed: bool,
 }
 
 fn pose(pos: &Vec3, q: &UnitQuaternion<f64>) -> Pose {
@@ -275,9 +232,7 @@ impl World {
             margin: DEFAULT_MARGIN_SKINS * skin,
             options,
             materials: MaterialTable::new(options.attractive),
-            seed_types: vec![],
-            sphere_centers: vec![],
-            sphere_radii: vec![],
+            seed_types: SeedTypes::default(),
             bodies: Bodies::default(),
             walls: Walls::default(),
             rapier: RapierParts {
@@ -290,21 +245,12 @@ impl World {
                 owners: vec![],
                 removed: vec![],
                 wall_colliders: vec![],
+                fresh: vec![],
+                sync_needed: false,
             },
-            pairs: vec![],
-            wall_pairs: vec![],
-            incidence: Incidence::default(),
-            wall_incidence: Incidence::default(),
+            contacts: ContactLists::default(),
             time: 0.0,
             steps: 0,
-            rebuilds: 0,
-            blocks_built: 0,
-            watch: Default::default(),
-            wall_watch: Default::default(),
-            rebuild_every_step: false,
-            lists_valid: false,
-            fresh: vec![],
-            sync_needed: false,
         })
     }
 
@@ -338,47 +284,7 @@ impl World {
         let mi = self.material_index(material).ok_or_else(|| {
             Error::invalid(format!("seed type `{name}`: unknown material `{material}`"))
         })?;
-        let mi = mi.index();
-        if clump.spheres.is_empty()
-            || !(clump.mass > 0.0)
-            || clump.principal_inertia.iter().any(|&i| !(i > 0.0))
-        {
-            return Err(Error::invalid(format!(
-                "seed type `{name}`: clump needs spheres, positive mass and inertia"
-            )));
-        }
-        let surf: Vec<_> = clump.surface_spheres().copied().collect();
-        let centers: Vec<Vec3> = surf.iter().map(|s| Vec3::from(s.center)).collect();
-        let radii: Vec<f64> = surf.iter().map(|s| s.radius).collect();
-        let balls: Vec<(Pose, SharedShape)> = surf
-            .iter()
-            .map(|s| {
-                (
-                    Pose::from_translation(PVec::new(s.center[0], s.center[1], s.center[2])),
-                    SharedShape::ball(s.radius),
-                )
-            })
-            .collect();
-        let t = SeedType {
-            name: name.into(),
-            material: mi,
-            first_sphere: self.sphere_centers.len(),
-            sphere_count: centers.len(),
-            tree: SphereTree::new(&centers, &radii),
-            bounding_radius: clump.bounding_radius(),
-            half_extents: Vec3::from(clump.half_extents()),
-            min_inertia: clump
-                .principal_inertia
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min),
-            shape: SharedShape::compound(balls),
-            clump,
-        };
-        self.sphere_centers.extend(centers);
-        self.sphere_radii.extend(radii);
-        self.seed_types.push(t);
-        Ok(self.seed_types.len() - 1)
+        self.seed_types.add(name, clump, mi.index())
     }
 
     /// Add a wall; meshes also get a Rapier collider for the broad phase. Returns its id.
@@ -413,7 +319,7 @@ impl World {
             motion,
         };
         let id = self.walls.push(wall, self.time);
-        self.lists_valid = false;
+        self.contacts.invalidate();
         Ok(id)
     }
 
@@ -433,7 +339,7 @@ impl World {
         q: UnitQuaternion<f64>,
         vel: Vec3,
         omega: Vec3,
-    ) -> Result<usize> {
+    ) -> Result<BodyId> {
         let t = self
             .seed_types
             .get(seed_type)
@@ -455,9 +361,9 @@ impl World {
             handle,
             &mut self.rapier.bodies,
         );
-        let id = self.bodies.pos.len();
-        self.set_owner(collider, Owner::Seed(id as u32));
-        self.bodies.push(NewBody {
+        let n = self.bodies.pos.len();
+        self.set_owner(collider, Owner::Seed(n as u32));
+        let id = self.bodies.push(NewBody {
             seed_type: seed_type as u32,
             pos,
             q,
@@ -468,16 +374,17 @@ impl World {
             handle,
             collider,
         });
-        self.fresh.resize(id + 1, false);
-        self.fresh[id] = true;
+        self.rapier.fresh.resize(n + 1, false);
+        self.rapier.fresh[n] = true;
         Ok(id)
     }
 
-    /// Remove a seed (it left the domain); its index stays reserved.
-    pub fn remove_seed(&mut self, i: usize) {
-        if !self.bodies.alive[i] {
+    /// Remove a seed (it left the domain, fell off, or was crushed); its id stays reserved.
+    pub fn remove_seed(&mut self, id: BodyId) {
+        if !self.bodies.is_alive(id) {
             return;
         }
+        let i = id.index();
         self.bodies.alive[i] = false;
         let b = &mut self.rapier;
         b.removed.push(self.bodies.collider[i]);
@@ -490,7 +397,7 @@ impl World {
             &mut Default::default(),
             true,
         );
-        self.sync_needed = true;
+        b.sync_needed = true;
     }
 
     /// Number of seeds still in the world.
@@ -498,23 +405,25 @@ impl World {
         self.bodies.alive.iter().filter(|a| **a).count()
     }
 
-    /// Ids of the seeds still in the world.
-    pub fn alive_seeds(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..self.bodies.alive.len()).filter(|&i| self.bodies.alive[i])
+    /// Ids of the seeds still in the world, in the order added.
+    pub fn alive_seeds(&self) -> impl Iterator<Item = BodyId> + '_ {
+        (0..self.bodies.alive.len() as u32)
+            .map(BodyId)
+            .filter(|&i| self.bodies.alive[i.index()])
     }
 
-    /// Surface spheres of seed `i` in world coordinates: (centre, radius).
-    pub fn seed_spheres(&self, i: usize) -> impl Iterator<Item = (Vec3, f64)> + '_ {
-        let t = &self.seed_types[self.bodies.seed_type[i] as usize];
-        let (p, r) = (self.bodies.pos[i], self.bodies.rot[i]);
-        (t.first_sphere..t.first_sphere + t.sphere_count)
-            .map(move |k| (p + r * self.sphere_centers[k], self.sphere_radii[k]))
+    /// Surface spheres of seed `id` in world coordinates: (centre, radius).
+    pub fn seed_spheres(&self, id: BodyId) -> impl Iterator<Item = (Vec3, f64)> + '_ {
+        let (b, i) = (&self.bodies, id.index());
+        self.seed_types
+            .spheres_at(b.seed_type[i] as usize, b.pos[i], b.rot[i])
     }
 
     /// Translational plus rotational kinetic energy of all seeds (J).
     pub fn kinetic_energy(&self) -> f64 {
         let b = &self.bodies;
         self.alive_seeds()
+            .map(|id| id.index())
             .map(|i| {
                 0.5 * b.mass[i] * b.vel[i].norm_squared() + 0.5 * b.ang_mom[i].dot(&b.omega[i])
             })
@@ -541,8 +450,8 @@ impl World {
         BodyView {
             pos,
             rot,
-            centers: &self.sphere_centers[r.clone()],
-            radii: &self.sphere_radii[r],
+            centers: &self.seed_types.sphere_centers[r.clone()],
+            radii: &self.seed_types.sphere_radii[r],
             tree: &t.tree,
             bounding_radius: t.bounding_radius,
         }
@@ -559,8 +468,7 @@ impl World {
 
     /// Listed sphere pairs (seed-seed and seed-wall) the contact loop tests each step.
     pub fn listed_pairs(&self) -> usize {
-        self.pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
-            + self.wall_pairs.iter().map(|b| b.pairs.len()).sum::<usize>()
+        self.contacts.listed_pairs()
     }
 
     /// Number of candidate collider pairs the broad phase currently reports.

@@ -60,7 +60,12 @@ impl World {
             }
         }
         let moved = |b: &super::Bodies, i: usize| !b.asleep[i] && b.calm_steps[i] == 0;
-        for blk in self.pairs.iter().filter(|k| k.total.contacts > 0) {
+        for blk in self
+            .contacts
+            .seed_blocks
+            .iter()
+            .filter(|k| k.total.contacts > 0)
+        {
             let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
             if moved(b, c) {
                 wake(b, a);
@@ -70,7 +75,12 @@ impl World {
         }
         // a wall's blocks are contiguous (sorted by key): its state is evaluated once per run
         let mut wall: Option<(u32, bool)> = None;
-        for blk in self.wall_pairs.iter().filter(|k| k.total.contacts > 0) {
+        for blk in self
+            .contacts
+            .wall_blocks
+            .iter()
+            .filter(|k| k.total.contacts > 0)
+        {
             let w = blk.key.0;
             let still = match wall {
                 Some((k, still)) if k == w => still,

@@ -99,18 +99,20 @@ impl DropConfig {
             .surface_spheres()
             .map(|s| (q * Vec3::from(s.center)).z - s.radius)
             .fold(f64::INFINITY, f64::min);
-        let i = w.add_seed(
-            st,
-            Vec3::new(0.0, 0.0, rest + cfg.drop_height_m),
-            q,
-            Vec3::zeros(),
-            Vec3::zeros(),
-        )?;
+        let i = w
+            .add_seed(
+                st,
+                Vec3::new(0.0, 0.0, rest + cfg.drop_height_m),
+                q,
+                Vec3::zeros(),
+            )?
+            .index();
         let mut rising = false;
         let mut top = rest;
-        while w.time < cfg.time_cap {
-            crate::sim::step(&mut w, &mut [])?;
-            let (z, vz) = (w.bodies.pos[i].z, w.bodies.vel[i].z);
+        while w.time() < cfg.time_cap {
+            w.step()?;
+            let b = &w.world().bodies;
+            let (z, vz) = (b.pos[i].z, b.vel[i].z);
             if vz > 0.0 && z < rest + 0.5 * cfg.drop_height_m {
                 rising = true;
             }

@@ -9,8 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use super::inclined::model_with_spheres;
 use super::{check_conditions, condition_f64, Conditions, LabModel};
+use crate::api::Simulation;
 use crate::error::{check_positive, Error, Result};
-use crate::world::factory::{Factory, FactoryConfig, Region};
+use crate::world::factory::{FactoryConfig, Region};
 use crate::world::{Motion, WallShape, World};
 use crate::Vec3;
 
@@ -139,15 +140,15 @@ impl DrumConfig {
             start: 0.0,
             attempts: 20,
         };
-        let mut factories = [Factory::with_types(fc, &types, model.random_seed)?];
+        w.add_factory_mixed(&types, fc, model.random_seed)?;
         let sample_from = cfg.fill_time + cfg.spin_up_time;
         let end = sample_from + cfg.measure_time;
-        let every = ((cfg.sample_interval / w.dt).round() as u64).max(1);
+        let every = ((cfg.sample_interval / w.time_step()).round() as u64).max(1);
         let mut angles = vec![];
-        while w.time < end {
-            crate::sim::step(&mut w, &mut factories)?;
-            if w.time >= sample_from && w.steps % every == 0 {
-                angles.push(bed_angle_deg(&w));
+        while w.time() < end {
+            w.step()?;
+            if w.time() >= sample_from && w.steps() % every == 0 {
+                angles.push(bed_angle_deg(w.world()));
             }
         }
         let mean = angles.iter().sum::<f64>() / angles.len().max(1) as f64;
@@ -155,7 +156,7 @@ impl DrumConfig {
     }
 
     /// The shell and the two end caps, all turning about y from `fill_time` on.
-    fn add_walls(&self, w: &mut World, steel: &str) -> Result<()> {
+    fn add_walls(&self, w: &mut Simulation, steel: &str) -> Result<()> {
         let rpm = self.rotation_speed_rad_s * 60.0 / std::f64::consts::TAU;
         let turn = || Motion::rotate_rpm([0.0, 1.0, 0.0], [0.0; 3], rpm, self.fill_time);
         let hl = 0.5 * self.length_m;
@@ -190,7 +191,8 @@ impl DrumConfig {
 pub fn bed_angle_deg(w: &World) -> f64 {
     let pts: Vec<(f64, f64)> = w
         .alive_seeds()
-        .map(|i| (w.bodies.pos[i].x, w.bodies.pos[i].z))
+        .map(|i| w.bodies.pos[i.index()])
+        .map(|p| (p.x, p.z))
         .collect();
     let n = pts.len().max(1) as f64;
     let (mx, mz) = pts

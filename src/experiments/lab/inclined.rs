@@ -13,9 +13,10 @@ use serde::{Deserialize, Serialize};
 
 use super::model::bonded_row;
 use super::{check_conditions, condition_f64, Conditions, LabModel};
+use crate::api::Simulation;
 use crate::clump::ClumpModel;
 use crate::error::{check_positive, check_range, Error, Result};
-use crate::world::{Motion, WallShape, World};
+use crate::world::{Motion, WallShape};
 use crate::Vec3;
 
 /// An inclined-plane test.
@@ -165,29 +166,25 @@ impl InclinedConfig {
             .surface_spheres()
             .map(|s| (q * Vec3::from(s.center)).z - s.radius)
             .fold(f64::INFINITY, f64::min);
-        let i = w.add_seed(
-            st,
-            Vec3::new(0.0, 0.0, -lowest + 1e-6),
-            q,
-            Vec3::zeros(),
-            Vec3::zeros(),
-        )?;
+        let i = w
+            .add_seed(st, Vec3::new(0.0, 0.0, -lowest + 1e-6), q, Vec3::zeros())?
+            .index();
         run_for(&mut w, self.settle_time)?;
-        let x0 = w.bodies.pos[i].x;
+        let x0 = w.world().bodies.pos[i].x;
         let rate = self.tilt_rate_deg_s.to_radians();
         let (start, max) = (
             self.start_angle_deg.to_radians(),
             self.max_angle_deg.to_radians(),
         );
-        let t0 = w.time;
+        let t0 = w.time();
         loop {
-            let theta = start + rate * (w.time - t0);
+            let theta = start + rate * (w.time() - t0);
             if theta >= max {
                 return Ok(self.max_angle_deg);
             }
-            w.gravity = 9.81 * Vec3::new(theta.sin(), 0.0, -theta.cos());
-            crate::sim::step(&mut w, &mut [])?;
-            if w.bodies.pos[i].x - x0 > self.threshold {
+            w.set_gravity(9.81 * Vec3::new(theta.sin(), 0.0, -theta.cos()));
+            w.step()?;
+            if w.world().bodies.pos[i].x - x0 > self.threshold {
                 return Ok(theta.to_degrees());
             }
         }
@@ -221,11 +218,12 @@ pub fn plane_surface(surface: &str, model: &LabModel) -> Result<(String, bool)> 
     }
 }
 
-/// Step the world for `duration` seconds.
-pub fn run_for(w: &mut World, duration: f64) -> Result<()> {
-    let end = w.time + duration;
-    while w.time < end {
-        crate::sim::step(w, &mut [])?;
+/// Step the simulation until `duration` seconds more have passed (whole steps, the last one
+/// reaching or passing the end).
+pub fn run_for(w: &mut Simulation, duration: f64) -> Result<()> {
+    let end = w.time() + duration;
+    while w.time() < end {
+        w.step()?;
     }
     Ok(())
 }

@@ -3,11 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::api::{Domain, Simulation, SimulationConfig};
 use crate::clump::{ClumpModel, ClumpSphere};
 use crate::error::{check_range, Error, Result};
 use crate::experiments::repose::ReposeConfig;
 use crate::material::{choose_time_step, Interaction, Material, PairCoefficients, TimeStepConfig};
-use crate::world::{ContactOptions, World};
+use crate::world::ContactOptions;
 
 /// Which clump stands for a seed: every clump source the repose test accepts (the chain, the
 /// shipped or generated peanut, a clump file).
@@ -151,10 +152,10 @@ impl LabModel {
             .collect())
     }
 
-    /// A world with the seed material and steel, their interactions (seed-steel as the
+    /// A simulation with the seed material and steel, their interactions (seed-steel as the
     /// apparatus has it when `apparatus`), the time step of `clump` and a skin of half its
     /// smallest sphere.
-    pub fn world(&self, clump: &ClumpModel, apparatus: bool) -> Result<World> {
+    pub fn world(&self, clump: &ClumpModel, apparatus: bool) -> Result<Simulation> {
         let e_eff = PairCoefficients::new(
             &self.seed_material,
             &self.steel,
@@ -163,7 +164,13 @@ impl LabModel {
         )
         .youngs_eff;
         let (dt, _) = choose_time_step(&self.time_step, clump, &self.seed_material, e_eff)?;
-        let mut w = World::new(dt, 0.5 * clump.min_radius(), self.contact)?;
+        let mut w = Simulation::new(SimulationConfig {
+            domain: Domain::laboratory(),
+            time_step: dt,
+            skin: 0.5 * clump.min_radius(),
+            contact: self.contact,
+            ..SimulationConfig::default()
+        })?;
         w.add_material(self.seed_material.clone())?;
         w.add_material(self.steel.clone())?;
         w.set_interaction(self.seed_seed.clone())?;
