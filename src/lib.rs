@@ -6,7 +6,8 @@
 //!
 //! 1. `error`, `stop`: errors that name the field (or file) and the allowed range; the
 //!    process-wide stop request (Ctrl-C from Python)
-//! 2. `config`: reading configs (TOML over the defaults, `--set`, provenance)
+//! 2. `config`, `table`: reading configs (TOML over the defaults, `--set`, provenance) and
+//!    CSV tables (cells that name their file, line and column in errors)
 //! 3. `shape`, `contact`, `integrate`, `measure`, `plot`: seed shapes, the contact law and the
 //!    pair search, the integrator, the measurement of a pile, charts
 //! 4. `clump`: sphere clumps of a shape, their mass properties and stiffness
@@ -35,6 +36,7 @@ pub mod shape;
 pub mod sim;
 pub mod stop;
 pub mod study;
+pub mod table;
 pub mod world;
 
 pub use error::{Error, Result};

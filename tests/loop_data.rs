@@ -37,21 +37,24 @@ fn round_trip() {
 #[test]
 fn errors_name_row_and_column() {
     let cases = [
-        (GOOD.replace("24.57", "abc"), "row 2, column `value`"),
+        (GOOD.replace("24.57", "abc"), "line 2, column \"value\""),
         (
             GOOD.replace("angle_of_repose", "angle"),
-            "column `observable`",
+            "column \"observable\"",
         ),
-        (GOOD.replace(",deg,0.5", ",rad,0.5"), "row 2, column `unit`"),
+        (
+            GOOD.replace(",deg,0.5", ",rad,0.5"),
+            "line 2, column \"unit\"",
+        ),
         (
             GOOD.replace("inclined_sliding,", "drop,"),
-            "row 3, column `experiment`",
+            "line 3, column \"experiment\"",
         ),
         (
             GOOD.replace(",1,sliding", ",x,sliding"),
-            "row 3, column `replicate`",
+            "line 3, column \"replicate\"",
         ),
-        (GOOD.replace("value,", "val,"), "missing column `value`"),
+        (GOOD.replace("value,", "val,"), "no column \"value\""),
     ];
     for (text, want) in cases {
         let e = MeasuredData::parse(&text, "bad.csv")
@@ -148,7 +151,7 @@ repose,1,pile_height,0.02,m,
         .to_string();
     for want in [
         "methods.csv",
-        "row 2, column `method`",
+        "line 2, column \"method\"",
         "`laser`",
         "silhouette_fit, frontal_photo, cone_fit",
     ] {
@@ -159,7 +162,7 @@ repose,1,pile_height,0.02,m,
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("row 5, column `method`") && e.contains("one method"),
+        e.contains("line 5, column \"method\"") && e.contains("one method"),
         "{e}"
     );
     let e = d

@@ -5,6 +5,7 @@ use clumpdem::study::doe::{
     self, optimise, Alpha, Coding, Columns, DesignData, DesignKind, Fit, Polynomial,
 };
 use clumpdem::study::report;
+use clumpdem::table::Table;
 use std::path::PathBuf;
 
 use super::{at_least, out, outln};
@@ -302,32 +303,16 @@ fn parse_point(s: &str, factors: &[String]) -> Result<Vec<f64>> {
 
 /// Read a coefficient table (`term`, `coef...` columns) as a polynomial.
 fn load_model(path: &PathBuf, factors: Option<&[String]>) -> Result<Polynomial> {
-    let mut rdr = csv::Reader::from_path(path).with_context(|| path.display().to_string())?;
-    let header = rdr.headers()?.clone();
-    let tc = header
-        .iter()
-        .position(|h| h == "term")
-        .context("model file: no `term` column")?;
-    let cc = header
-        .iter()
-        .position(|h| h.starts_with("coef"))
+    let t = Table::read(path, "model file")?;
+    let tc = t.require("term")?;
+    let cc = (t.header.iter().position(|h| h.starts_with("coef")))
         .context("model file: no column whose name starts with `coef`")?;
     let mut pairs = vec![];
-    for (i, r) in rdr.records().enumerate() {
-        let r = r?;
-        let cell = r.get(cc).unwrap_or("").trim();
-        if cell.is_empty() {
+    for r in &t.rows {
+        if t.cell(r, cc).is_empty() {
             continue;
         }
-        let b: f64 = cell.parse().with_context(|| {
-            format!(
-                "{}: line {}, column \"{}\": \"{cell}\" is not a number",
-                path.display(),
-                i + 2,
-                &header[cc]
-            )
-        })?;
-        pairs.push((r.get(tc).unwrap_or("").trim().to_string(), b));
+        pairs.push((t.cell(r, tc).to_string(), t.number(r, cc)?));
     }
     let names: Vec<String> = match factors {
         Some(f) => f.to_vec(),

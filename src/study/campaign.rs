@@ -22,6 +22,7 @@
 //! returns once every run is finished, waiting for the runs the others have in flight.
 
 use super::schedule::pull_runs;
+use crate::table::Table;
 use crate::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, BTreeSet};
@@ -206,22 +207,24 @@ fn read_timings(csv_path: &Path) -> Result<BTreeMap<(u32, u32), f64>> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(BTreeMap::new()),
         Err(e) => return Err(Error::io(&path, e)),
     };
+    let table = Table::parse(&text, &path.display().to_string())?;
     let mut out = BTreeMap::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let c: Vec<&str> = line.split(',').map(str::trim).collect();
-        let parsed = match c.as_slice() {
-            [run, rep, t] => run
-                .parse::<u32>()
+    for row in &table.rows {
+        let parsed = match row.cells.len() {
+            3 => table
+                .integer(row, 0)
                 .ok()
-                .zip(rep.parse::<u32>().ok())
-                .zip(t.parse::<f64>().ok()),
+                .zip(table.integer(row, 1).ok())
+                .zip(table.number(row, 2).ok())
+                .map(|((run, rep), t)| ((run as u32, rep as u32), t)),
             _ => None,
         };
         let Some((key, t)) = parsed else {
             return Err(Error::invalid(format!(
-                "{}: line {}: expected {TIMINGS_HEADER}, got \"{line}\"",
+                "{}: line {}: expected {TIMINGS_HEADER}, got \"{}\"",
                 path.display(),
-                i + 1
+                row.line,
+                row.cells.join(",")
             )));
         };
         out.insert(key, t);
@@ -295,16 +298,15 @@ fn read_existing(
             &text[complete_len..]
         ));
     }
-    let mut lines = text[..complete_len].lines().enumerate();
-    let Some((_, head)) = lines.next() else {
+    if text[..complete_len].trim().is_empty() {
         return Ok(vec![]);
-    };
-    let got: Vec<&str> = head.split(',').map(str::trim).collect();
-    if got != expected_header {
+    }
+    let table = Table::parse(&text[..complete_len], &csv_path.display().to_string())?;
+    if table.header != expected_header {
         return Err(Error::invalid(format!(
             "{}: columns {} differ from this campaign's {}: it belongs to another campaign",
             csv_path.display(),
-            got.join(","),
+            table.header.join(","),
             expected_header.join(",")
         )));
     }
@@ -312,32 +314,17 @@ fn read_existing(
     let timings = read_timings(csv_path)?;
     let mut seen = BTreeSet::new();
     let mut out = vec![];
-    for (i, line) in lines {
-        let at = format!("{}: line {}", csv_path.display(), i + 1);
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() != expected_header.len() {
+    for row in &table.rows {
+        let at = format!("{}: line {}", csv_path.display(), row.line);
+        if row.cells.len() != expected_header.len() {
             return Err(Error::invalid(format!(
                 "{at}: {} cells, expected {}",
-                cells.len(),
+                row.cells.len(),
                 expected_header.len()
             )));
         }
-        let num = |c: usize| -> Result<f64> {
-            cells[c].parse::<f64>().map_err(|_| {
-                Error::invalid(format!(
-                    "{at}, column \"{}\": \"{}\" is not a number",
-                    expected_header[c], cells[c]
-                ))
-            })
-        };
-        let int = |c: usize| -> Result<u64> {
-            cells[c].parse::<u64>().map_err(|_| {
-                Error::invalid(format!(
-                    "{at}, column \"{}\": \"{}\" is not an integer",
-                    expected_header[c], cells[c]
-                ))
-            })
-        };
+        let num = |c: usize| table.number(row, c);
+        let int = |c: usize| table.integer(row, c);
         let run = int(0)? as u32;
         let replicate = int(1)? as u32;
         let rec = Record {
@@ -345,7 +332,7 @@ fn read_existing(
             replicate,
             seed: int(2)?,
             factors: (3..3 + nf).map(num).collect::<Result<_>>()?,
-            responses: (3 + nf..cells.len()).map(num).collect::<Result<_>>()?,
+            responses: (3 + nf..row.cells.len()).map(num).collect::<Result<_>>()?,
             wall_time_s: timings.get(&(run, replicate)).copied().unwrap_or(0.0),
         };
         let point = points.get(&run).ok_or_else(|| {

@@ -122,19 +122,10 @@ impl FactorSpec {
     /// Parse a Table 2 layout from text; `source` names it in messages.
     pub fn from_csv_str(text: &str, source: &str) -> Result<Vec<FactorSpec>> {
         let coding = Coding::from_csv_str(text, source)?;
-        let mut rdr = csv::Reader::from_reader(text.as_bytes());
-        let h = rdr
-            .headers()
-            .map_err(|e| Error::invalid(format!("{source}: {e}")))?
-            .clone();
-        let nc = h.iter().position(|c| c == "name");
-        let descs: Vec<String> = rdr
-            .records()
-            .map(|r| {
-                r.ok()
-                    .and_then(|r| nc.and_then(|c| r.get(c).map(String::from)))
-                    .unwrap_or_default()
-            })
+        let t = crate::table::Table::parse(text, source)?;
+        let nc = t.column("name");
+        let descs: Vec<String> = (t.rows.iter())
+            .map(|r| nc.map(|c| t.cell(r, c).to_string()).unwrap_or_default())
             .collect();
         Ok(coding
             .factors

@@ -14,6 +14,7 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::experiments::lab::{method_key, observable, Conditions};
+use crate::table::Table;
 
 /// The fixed columns (every other column is a condition).
 pub const FIXED_COLUMNS: &[&str] = &[
@@ -108,7 +109,7 @@ impl MeasuredData {
         k
     }
 
-    /// Read a file (errors name the file, row and column).
+    /// Read a file (errors name the file, line and column).
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
         let p = path.as_ref();
         let text = std::fs::read_to_string(p).map_err(|e| Error::file("measured data", p, e))?;
@@ -117,58 +118,34 @@ impl MeasuredData {
 
     /// Parse CSV text; `source` names it in errors.
     pub fn parse(text: &str, source: &str) -> Result<Self> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = rdr
-            .headers()
-            .map_err(|e| Error::invalid(format!("{source}: header: {e}")))?
-            .iter()
-            .map(String::from)
-            .collect();
-        let col = |name: &str| header.iter().position(|h| h == name);
-        let need = |name: &str| {
-            col(name).ok_or_else(|| {
-                Error::invalid(format!(
-                    "{source}: missing column `{name}` (header: {header:?})"
-                ))
-            })
-        };
+        let t = Table::parse(text, source)?;
         let (ie, ir, io, iv, iu) = (
-            need("experiment")?,
-            need("replicate")?,
-            need("observable")?,
-            need("value")?,
-            need("unit")?,
+            t.require("experiment")?,
+            t.require("replicate")?,
+            t.require("observable")?,
+            t.require("value")?,
+            t.require("unit")?,
         );
-        let iunc = col("uncertainty");
-        let imethod = col("method");
-        let conds: Vec<(usize, String)> = header
+        let iunc = t.column("uncertainty");
+        let imethod = t.column("method");
+        let conds: Vec<(usize, String)> = t
+            .header
             .iter()
             .enumerate()
             .filter(|(_, h)| !FIXED_COLUMNS.contains(&h.as_str()))
             .map(|(i, h)| (i, h.clone()))
             .collect();
         let mut rows = vec![];
-        for (k, rec) in rdr.records().enumerate() {
-            let line = k + 2;
-            let rec = rec.map_err(|e| Error::invalid(format!("{source}: row {line}: {e}")))?;
-            let cell = |i: usize| rec.get(i).unwrap_or("").to_string();
-            let at = |c: &str| format!("{source}: row {line}, column `{c}`");
-            let num = |i: usize, c: &str| {
-                cell(i).parse::<f64>().map_err(|_| {
-                    Error::invalid(format!("{}: `{}` is not a number", at(c), cell(i)))
-                })
-            };
+        for rec in &t.rows {
+            let cell = |i: usize| t.cell(rec, i).to_string();
             let name = cell(io);
-            let spec = observable(&name)
-                .map_err(|e| Error::invalid(format!("{}: {e}", at("observable"))))?;
+            let spec =
+                observable(&name).map_err(|e| Error::invalid(format!("{}: {e}", t.at(rec, io))))?;
             let experiment = cell(ie);
             if experiment != spec.experiment {
                 return Err(Error::invalid(format!(
                     "{}: observable `{name}` belongs to experiment `{}`, not `{experiment}`",
-                    at("experiment"),
+                    t.at(rec, ie),
                     spec.experiment
                 )));
             }
@@ -176,26 +153,26 @@ impl MeasuredData {
             if unit != spec.unit {
                 return Err(Error::invalid(format!(
                     "{}: `{name}` is in `{}`, not `{unit}`",
-                    at("unit"),
+                    t.at(rec, iu),
                     spec.unit
                 )));
             }
             let replicate = cell(ir).parse::<u32>().map_err(|_| {
                 Error::invalid(format!(
-                    "{}: `{}` is not a replicate number",
-                    at("replicate"),
+                    "{}: \"{}\" is not a replicate number",
+                    t.at(rec, ir),
                     cell(ir)
                 ))
             })?;
-            let value = num(iv, "value")?;
-            let uncertainty = match iunc.map(cell).filter(|s| !s.is_empty()) {
-                Some(_) => Some(num(iunc.unwrap(), "uncertainty")?).filter(|u| *u > 0.0),
+            let value = t.number(rec, iv)?;
+            let uncertainty = match iunc.filter(|&i| !t.cell(rec, i).is_empty()) {
+                Some(i) => Some(t.number(rec, i)?).filter(|u| *u > 0.0),
                 None => None,
             };
             let method = imethod.map(cell).filter(|s| !s.is_empty());
             if let Some(m) = &method {
                 method_key(&name, Some(m))
-                    .map_err(|e| Error::invalid(format!("{}: {e}", at("method"))))?;
+                    .map_err(|e| Error::invalid(format!("{}: {e}", t.at(rec, imethod.unwrap()))))?;
             }
             let conditions: BTreeMap<String, String> = conds
                 .iter()

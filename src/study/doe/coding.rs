@@ -5,6 +5,7 @@
 //! every tabulated level codes exactly to its coded value; outside the table the end segments are
 //! extended (needed for CCD axial points).
 
+use crate::table::{Row, Table};
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -144,36 +145,17 @@ impl Coding {
 
     /// Parse a levels table from text; see [`Coding::from_csv`].
     pub fn from_csv_str(text: &str, source: &str) -> Result<Coding> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = rdr
-            .headers()
-            .map_err(|e| Error::invalid(format!("{source}: {e}")))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let rows: Vec<csv::StringRecord> = rdr
-            .records()
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::invalid(format!("{source}: {e}")))?;
-        let num = |r: &csv::StringRecord, c: usize, line: usize| -> Result<f64> {
-            let s = r.get(c).unwrap_or("");
-            s.parse::<f64>().map_err(|_| {
-                Error::invalid(format!(
-                    "{source}: line {line}, column \"{}\": \"{s}\" is not a number",
-                    header[c]
-                ))
-            })
-        };
-        let col = |n: &str| header.iter().position(|h| h == n);
+        let t = Table::parse(text, source)?;
+        let header = &t.header;
+        let rows = &t.rows;
+        let num = |r: &Row, c: usize| t.number(r, c);
+        let col = |n: &str| t.column(n);
         if let Some(lc) = col("level") {
             let mut factors = vec![];
             for (c, name) in header.iter().enumerate().filter(|(c, _)| *c != lc) {
                 let knots = rows
                     .iter()
-                    .enumerate()
-                    .map(|(i, r)| Ok((num(r, lc, i + 2)?, num(r, c, i + 2)?)))
+                    .map(|r| Ok((num(r, lc)?, num(r, c)?)))
                     .collect::<Result<Vec<_>>>()?;
                 factors.push(FactorCoding::new(name.clone(), knots)?);
             }
@@ -189,13 +171,12 @@ impl Coding {
         };
         let mid = col("middle");
         let mut factors = vec![];
-        for (i, r) in rows.iter().enumerate() {
-            let line = i + 2;
-            let mut knots = vec![(-1.0, num(r, lo, line)?), (1.0, num(r, hi, line)?)];
+        for r in rows {
+            let mut knots = vec![(-1.0, num(r, lo)?), (1.0, num(r, hi)?)];
             if let Some(m) = mid {
-                knots.push((0.0, num(r, m, line)?));
+                knots.push((0.0, num(r, m)?));
             }
-            factors.push(FactorCoding::new(r.get(fc).unwrap_or(""), knots)?);
+            factors.push(FactorCoding::new(t.cell(r, fc), knots)?);
         }
         Ok(Coding { factors })
     }

@@ -3,6 +3,7 @@
 //! Every bad cell is reported with its line and column, e.g.
 //! `t7.csv: line 5 (run 4), column "G": "x" is not a number`.
 
+use crate::table::Table;
 use crate::{Error, Result};
 use std::path::Path;
 
@@ -81,24 +82,9 @@ impl DesignData {
 
     /// Parse CSV text: header row, then one run per row; `source` names it in messages.
     pub fn from_csv_str(text: &str, source: &str, columns: &Columns) -> Result<Self> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .flexible(true)
-            .from_reader(text.as_bytes());
-        let header: Vec<String> = rdr
-            .headers()
-            .map_err(|e| Error::invalid(format!("{source}: header: {e}")))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let find = |name: &str| {
-            header.iter().position(|h| h == name).ok_or_else(|| {
-                Error::invalid(format!(
-                    "{source}: no column \"{name}\" (columns: {})",
-                    header.join(", ")
-                ))
-            })
-        };
+        let table = Table::parse(text, source)?;
+        let header = &table.header;
+        let find = |name: &str| table.require(name);
         let run_col = header.iter().position(|h| h.eq_ignore_ascii_case("run"));
         let resp_col = match &columns.response {
             Some(r) => find(r)?,
@@ -131,14 +117,10 @@ impl DesignData {
             source: source.to_string(),
             lines: vec![],
         };
-        for (k, rec) in rdr.records().enumerate() {
-            let rec = rec.map_err(|e| Error::invalid(format!("{source}: {e}")))?;
-            let line = rec.position().map_or(k + 2, |p| p.line() as usize);
-            if rec.iter().all(|c| c.is_empty()) {
-                continue;
-            }
+        for rec in &table.rows {
+            let line = rec.line;
             let run = match run_col {
-                Some(c) => rec.get(c).unwrap_or("").to_string(),
+                Some(c) => table.cell(rec, c).to_string(),
                 None => (data.runs.len() + 1).to_string(),
             };
             let cell = |c: usize| -> Result<f64> {
@@ -146,9 +128,9 @@ impl DesignData {
                     "{source}: line {line} (run {run}), column \"{}\"",
                     header[c]
                 );
-                match rec.get(c) {
-                    None | Some("") => Err(Error::invalid(format!("{where_}: missing value"))),
-                    Some(s) => match s.parse::<f64>() {
+                match table.cell(rec, c) {
+                    "" => Err(Error::invalid(format!("{where_}: missing value"))),
+                    s => match s.parse::<f64>() {
                         Ok(v) if v.is_finite() => Ok(v),
                         _ => Err(Error::invalid(format!("{where_}: \"{s}\" is not a number"))),
                     },
