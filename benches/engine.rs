@@ -1,8 +1,12 @@
 //! Engine benchmark (figures printed, never asserted): a bed of seeds settled in the 80 mm
 //! cylinder, then ms per step with the Verlet list vs rebuilding every step, ns per listed and
-//! per touching sphere pair in the contact kernel, 1 vs 2 threads, peak memory.
+//! per touching sphere pair in the contact kernel, 1 vs 2 threads, peak memory; then the
+//! machine's memory bandwidth (STREAM-like copy and triad) and the step's stages in ns per
+//! touching pair, 1 and 2 threads alternated, each with its estimated memory traffic.
 //!
-//! `cargo bench --bench engine -- [--seeds 450] [--spheres 20] [--steps 1000]`
+//! `cargo bench --bench engine -- [--seeds 450] [--spheres 20] [--steps 1000] [--config F]
+//! [--rounds 5]` (`--config`: a repose TOML for the materials, time step and skin; the seeds
+//! and spheres still come from the flags, and sleeping is off).
 
 use std::time::Instant;
 
@@ -11,6 +15,9 @@ use clumpdem::experiments::repose::{build_world, ReposeConfig};
 use clumpdem::sim;
 use clumpdem::world::factory::Factory;
 use clumpdem::world::World;
+
+#[path = "engine/traffic.rs"]
+mod traffic;
 
 fn arg(name: &str, default: usize) -> usize {
     let args: Vec<String> = std::env::args().collect();
@@ -49,9 +56,27 @@ fn peak_rss_mb() -> f64 {
         / 1024.0
 }
 
+/// The value of flag `name`, if given.
+fn text_arg(name: &str) -> Option<String> {
+    let args: Vec<String> = std::env::args().collect();
+    let k = args.iter().position(|a| a == name)?;
+    args.get(k + 1).cloned()
+}
+
+/// The repose config of `--config` (the defaults without it).
+fn config() -> ReposeConfig {
+    match text_arg("--config") {
+        None => ReposeConfig::default(),
+        Some(p) => ReposeConfig::from_toml(&std::fs::read_to_string(&p).expect("--config file"))
+            .expect("--config"),
+    }
+}
+
 fn settled_bed(seeds: usize, spheres: usize) -> World {
-    let mut cfg = ReposeConfig::default();
+    let mut cfg = config();
     cfg.seeds = seeds;
+    // every seed awake: the bench times the contacts of a bed at rest, not their skipping
+    cfg.contact.sleep = Default::default();
     let clump = peanut_model(spheres).expect("clump");
     let (mut w, st, _, _, _) = build_world(&cfg, &clump).unwrap();
     let fc = cfg.factory_config();
@@ -126,4 +151,5 @@ fn main() {
         });
     }
     println!("peak memory {:.0} MB", peak_rss_mb());
+    traffic::report(&mut w, steps, arg("--rounds", 5));
 }

@@ -13,6 +13,7 @@ mod blowup;
 mod contact_loop;
 mod gather;
 mod kick_drift;
+mod profile;
 mod seed_seed_force;
 mod seed_wall_force;
 
@@ -25,6 +26,7 @@ use blowup::{check_finite, crush, too_deep};
 use contact_loop::{each_block, snapshot, Ctx, SNAPS};
 use gather::gather;
 use kick_drift::first_half;
+use profile::{Laps, NoTimer, Stage, Timer};
 use seed_seed_force::seed_block;
 use seed_wall_force::wall_block;
 
@@ -44,23 +46,48 @@ pub struct StepStats {
 }
 
 pub use blowup::{ContactPartner, Crushed};
+pub use profile::PhaseTimes;
 
 /// Advance the world by one step, running `factories` first. Fails with the step, the body
 /// and the cause when the state turns non-finite or an overlap exceeds the allowed fraction.
 pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
+    stages(world, factories, &mut NoTimer)
+}
+
+/// `step`, adding the time of each of its stages to `times` (the same result as `step`).
+pub fn step_profiled(
+    world: &mut World,
+    factories: &mut [Factory],
+    times: &mut PhaseTimes,
+) -> Result<StepStats> {
+    stages(world, factories, &mut Laps::start(times))
+}
+
+/// The stages of one step, each ended by a lap of `timer`.
+#[inline(always)]
+fn stages(
+    world: &mut World,
+    factories: &mut [Factory],
+    timer: &mut impl Timer,
+) -> Result<StepStats> {
     let dt = world.dt;
     first_half(world);
+    timer.lap(Stage::KickDrift);
     world.time += dt;
     world.steps += 1;
     world.walls.move_to(world.time);
     for f in factories.iter_mut() {
         f.update(world)?;
     }
+    timer.lap(Stage::WallsFactories);
     world.update_lists();
+    timer.lap(Stage::Lists);
     // the contact forces, and the second half kick with them
-    let stats = forces(world, Some(0.5 * dt))?;
+    let stats = forces(world, Some(0.5 * dt), timer)?;
     world.update_sleep();
     check_finite(world)?;
+    timer.count(stats.contacts + stats.wall_contacts);
+    timer.lap(Stage::Checks);
     Ok(stats)
 }
 
@@ -68,12 +95,13 @@ pub fn step(world: &mut World, factories: &mut [Factory]) -> Result<StepStats> {
 /// order), then each body gathers its blocks in block order, so the result does not depend on
 /// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
-    forces(world, None)
+    forces(world, None, &mut NoTimer)
 }
 
 /// `compute_forces`, and with `kick` = Some(h) each body's half kick over h with its new forces
-/// in the same pass as their gathering.
-fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
+/// in the same pass as their gathering; `timer` laps its stages.
+#[inline(always)]
+fn forces(world: &mut World, kick: Option<f64>, timer: &mut impl Timer) -> Result<StepStats> {
     let walls_now: Vec<WallState> = world
         .walls
         .iter()
@@ -94,10 +122,14 @@ fn forces(world: &mut World, kick: Option<f64>) -> Result<StepStats> {
         dt: world.dt,
         frac: world.options.max_overlap_fraction,
     };
+    timer.lap(Stage::Snapshot);
     let seeds = each_block(&mut world.pairs, |blk, s| seed_block(&ctx, blk, s));
+    timer.lap(Stage::SeedForces);
     let walls = each_block(&mut world.wall_pairs, |blk, s| wall_block(&ctx, blk, s));
+    timer.lap(Stage::WallForces);
     SNAPS.set(snaps);
     gather(world, kick);
+    timer.lap(Stage::Gather);
     let stats = StepStats {
         contacts: seeds.contacts,
         wall_contacts: walls.contacts,

@@ -1,0 +1,252 @@
+//! The engine bench's second half: the machine's memory bandwidth (STREAM-like copy and triad
+//! over arrays far larger than the caches) and the step's stages (`sim::step_profiled`) in ns
+//! per touching pair and step, on 1 and 2 threads alternated, each stage with the memory
+//! traffic it must move at least and the bandwidth that traffic achieves.
+
+use std::mem::size_of;
+use std::time::Instant;
+
+use clumpdem::contact::fine_search::{BlockTotal, PairBlock, SpherePair, WallPair};
+use clumpdem::sim::{self, PhaseTimes};
+use clumpdem::world::World;
+use rayon::prelude::*;
+
+/// f64 elements of each STREAM array: 64 MiB, far beyond any cache of the machine.
+const STREAM_LEN: usize = 8 << 20;
+
+/// f64 elements of each in-cache triad array per thread: 3 x 128 KiB, inside a 1 MiB L2.
+const CACHED_LEN: usize = 16 << 10;
+
+/// Bytes of a `Vec3`, a quaternion, a 3x3 matrix.
+const V: f64 = 24.0;
+const Q: f64 = 32.0;
+const M: f64 = 72.0;
+/// Bytes of the contact loops' packed copy of one body (three cache lines).
+const SNAP: f64 = 192.0;
+/// Bytes of a cache line.
+const LINE: f64 = 64.0;
+
+/// Best copy and triad bandwidth (GB/s) over 5 runs on `threads` threads; STREAM's counting:
+/// copy moves 16 bytes per element (read a, write c), triad 24 (read b and c, write a).
+fn stream(threads: usize) -> (f64, f64) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let (mut a, b, mut c) = (
+        vec![1.0f64; STREAM_LEN],
+        vec![2.0f64; STREAM_LEN],
+        vec![0.5f64; STREAM_LEN],
+    );
+    let part = STREAM_LEN / threads;
+    let (mut copy, mut triad) = (0.0f64, 0.0f64);
+    pool.install(|| {
+        for _ in 0..5 {
+            let t = Instant::now();
+            c.par_chunks_mut(part)
+                .zip(a.par_chunks(part))
+                .for_each(|(c, a)| c.copy_from_slice(a));
+            copy = copy.max(16.0 * STREAM_LEN as f64 / t.elapsed().as_secs_f64() / 1e9);
+            let t = Instant::now();
+            a.par_chunks_mut(part)
+                .zip(b.par_chunks(part).zip(c.par_chunks(part)))
+                .for_each(|(a, (b, c))| {
+                    for k in 0..a.len() {
+                        a[k] = b[k] + 3.0 * c[k];
+                    }
+                });
+            triad = triad.max(24.0 * STREAM_LEN as f64 / t.elapsed().as_secs_f64() / 1e9);
+        }
+    });
+    std::hint::black_box((&a, &c));
+    (copy, triad)
+}
+
+/// Best triad bandwidth (GB/s, 24 bytes per element) over 5 runs of 1,000 sweeps of arrays that
+/// stay in each core's L2 (`CACHED_LEN` per thread), on `threads` threads.
+fn cached_triad(threads: usize) -> f64 {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let sweeps = 1000;
+    let mut best = 0.0f64;
+    pool.install(|| {
+        for _ in 0..5 {
+            let t = Instant::now();
+            (0..threads).into_par_iter().for_each(|_| {
+                let (mut a, b, c) = (
+                    vec![1.0f64; CACHED_LEN],
+                    vec![2.0f64; CACHED_LEN],
+                    vec![0.5f64; CACHED_LEN],
+                );
+                for s in 0..sweeps {
+                    let k = std::hint::black_box(s as f64 * 1e-9);
+                    for i in 0..a.len() {
+                        a[i] = b[i] + k * c[i];
+                    }
+                }
+                std::hint::black_box(&a);
+            });
+            let bytes = 24.0 * (CACHED_LEN * threads * sweeps) as f64;
+            best = best.max(bytes / t.elapsed().as_secs_f64() / 1e9);
+        }
+    });
+    best
+}
+
+/// Bytes each stage must at least read and write in one step of `w` as it is now, in the
+/// order of `PhaseTimes::phases`. The counting: every array element and record a stage reads
+/// or writes, once, at its size (`V`, `Q`, `M` above); a record read at random costs at least
+/// a cache line. Rebuilt blocks' searches, the broad phase and the factories are not counted
+/// (they compute more than they move).
+fn bytes_per_step(w: &World) -> [f64; 8] {
+    let bodies = w.bodies.pos.len() as f64;
+    let live = w.seed_count() as f64;
+    let walls = w.walls.len() as f64;
+    // kick and drift, per moving body: read force, torque, rolling, inertia, pos, vel, ang_mom
+    // (7 V), budget and mass, the two flags, q; write pos, vel, ang_mom, omega (4 V), q, rot
+    let kick = live * (7.0 * V + 18.0 + Q + 4.0 * V + Q + M);
+    // list upkeep: each body's paths pass (read pos, q, last and reference poses, flag, type,
+    // path; write path, last pose, resync flag); each candidate record of the stale check
+    // (16 bytes) with the two bodies' paths; each wall record (16 bytes) with one path
+    let paths = bodies * (3.0 * V + 3.0 * Q + 13.0 + 8.0 + V + Q + 1.0);
+    let stale = w.candidate_pairs() as f64 * 32.0 + walls * live * 24.0;
+    // snapshot: read rot, pos, vel, omega, mass, path, flag, type; write one packed copy
+    let snapshot = bodies * (M + 3.0 * V + 21.0 + SNAP);
+    let blk = size_of::<PairBlock<SpherePair>>() as f64;
+    let pair = size_of::<SpherePair>() as f64;
+    let total = size_of::<BlockTotal>() as f64;
+    // seed blocks: the header, two packed bodies (a cache line each for a block passed over),
+    // each tested pair (read, and written when touching) with two centres and radii, the total
+    let seeds: f64 = w
+        .pairs
+        .iter()
+        .map(|b| {
+            let tested = b.tested as f64;
+            let touching = b.total.contacts as f64;
+            let snaps = if b.tested > 0 { 2.0 * SNAP } else { 2.0 * LINE };
+            blk + snaps + tested * (pair + 2.0 * (V + 8.0)) + touching * pair + total
+        })
+        .sum();
+    let wblk = size_of::<PairBlock<WallPair>>() as f64;
+    let wpair = size_of::<WallPair>() as f64;
+    let wall_forces: f64 = w
+        .wall_pairs
+        .iter()
+        .map(|b| {
+            let tested = b.tested as f64;
+            let touching = b.total.contacts as f64;
+            let snaps = if b.tested > 0 { SNAP } else { LINE };
+            wblk + snaps + tested * (wpair + V + 8.0) + touching * wpair + total
+        })
+        .sum();
+    // gather: the incidence (starts and entries) and one block total per entry; per body write
+    // force, torque, rolling, budget, read and write vel and ang_mom, read rot, inertia, mass,
+    // flags, write omega
+    let entries = (w.incidence.entries.len() + w.wall_incidence.entries.len()) as f64;
+    let gather = entries * (4.0 + total)
+        + bodies * (8.0 + 3.0 * V + 8.0 + 4.0 * V + M + V + 10.0 + V)
+        + w.wall_pairs.len() as f64 * total;
+    // checks: the finiteness sum reads pos, vel, ang_mom and the alive flag
+    let checks = live * (3.0 * V + 1.0);
+    [
+        kick,
+        0.0,
+        paths + stale,
+        snapshot,
+        seeds,
+        wall_forces,
+        gather,
+        checks,
+    ]
+}
+
+/// `steps` steps of `w` profiled on a pool of `threads`.
+fn profiled(w: &mut World, threads: usize, steps: usize) -> PhaseTimes {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut t = PhaseTimes::default();
+    pool.install(|| {
+        for _ in 0..steps {
+            sim::step_profiled(w, &mut [], &mut t).unwrap();
+        }
+    });
+    t
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+/// ns per touching pair and step of each stage, and of the whole step (last).
+fn per_pair(t: &PhaseTimes) -> Vec<f64> {
+    let pairs = t.touching.max(1) as f64;
+    let mut v: Vec<f64> = t.phases().iter().map(|(_, s)| s * 1e9 / pairs).collect();
+    v.push(t.total() * 1e9 / pairs);
+    v
+}
+
+/// Print the bandwidth, then the stage table of `rounds` rounds of `steps / 5` steps on 1 and
+/// on 2 threads, alternated (medians per stage).
+pub fn report(w: &mut World, steps: usize, rounds: usize) {
+    let bw = [stream(1), stream(2)];
+    let l2 = [cached_triad(1), cached_triad(2)];
+    for k in 0..2 {
+        println!(
+            "bandwidth, {} thread(s): copy {:.2} GB/s, triad {:.2} GB/s (3 x 64 MiB f64, best of 5); in-L2 triad {:.1} GB/s",
+            k + 1,
+            bw[k].0,
+            bw[k].1,
+            l2[k]
+        );
+    }
+    let n = (steps / 5).max(1);
+    let mut runs: [Vec<Vec<f64>>; 2] = [Vec::new(), Vec::new()];
+    for _ in 0..rounds {
+        for threads in [1, 2] {
+            runs[threads - 1].push(per_pair(&profiled(w, threads, n)));
+        }
+    }
+    let med = |k: usize, i: usize| median(runs[k].iter().map(|r| r[i]).collect());
+    let touching = profiled(w, 1, 1).touching as f64;
+    let mut bytes = bytes_per_step(w).to_vec();
+    bytes.push(bytes.iter().sum());
+    let mut names: Vec<&str> = PhaseTimes::default().phases().iter().map(|p| p.0).collect();
+    names.push("step");
+    println!(
+        "stages, ns per touching pair and step ({touching} touching pairs; medians of {rounds} rounds of {n} steps, 1 and 2 threads alternated); B/pair: bytes moved at least per touching pair; GB/s achieved, as % of the DRAM triad and of the in-L2 triad:"
+    );
+    println!(
+        "  {:<17} {:>8} {:>8} {:>6} {:>7} | {:>7} {:>6} {:>6} | {:>7} {:>6} {:>6}",
+        "stage",
+        "1 thr.",
+        "2 thr.",
+        "ratio",
+        "B/pair",
+        "GB/s 1",
+        "DRAM",
+        "L2",
+        "GB/s 2",
+        "DRAM",
+        "L2"
+    );
+    for (i, name) in names.iter().enumerate() {
+        let (one, two) = (med(0, i), med(1, i));
+        let b = bytes[i] / touching.max(1.0);
+        let gbs = |ns: f64| if ns > 0.0 { b / ns } else { 0.0 };
+        println!(
+            "  {name:<17} {one:>8.1} {two:>8.1} {:>5.2}x {b:>7.0} | {:>7.2} {:>5.1}% {:>5.1}% | {:>7.2} {:>5.1}% {:>5.1}%",
+            one / two.max(1e-12),
+            gbs(one),
+            100.0 * gbs(one) / bw[0].1,
+            100.0 * gbs(one) / l2[0],
+            gbs(two),
+            100.0 * gbs(two) / bw[1].1,
+            100.0 * gbs(two) / l2[1]
+        );
+    }
+}
