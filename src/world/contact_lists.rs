@@ -702,15 +702,19 @@ where
             Err(_) => aside.push(k),
         }
     }
-    // (record, whether the block is still non-empty) of each block rebuilt in place
-    let in_place: Vec<(Watch, bool)> = (blocks.par_iter_mut().zip(here.par_iter()))
-        .with_min_len(BLOCKS_PER_REBUILD_TASK)
+    // (record, whether the block is still non-empty) of each block rebuilt in place, in block
+    // order; the rebuilt blocks are shared out one by one (they may lie close together)
+    let mut rebuilt: Vec<&mut PairBlock<T>> = (blocks.iter_mut().zip(&here))
         .filter(|(_, h)| **h)
-        .map(|(blk, _)| {
-            let (w, new) = build(blk.key, Some(&*blk));
-            (w, new.map(|b| *blk = b).is_some())
+        .map(|(blk, _)| blk)
+        .collect();
+    let in_place: Vec<(Watch, bool)> = (rebuilt.par_iter_mut())
+        .map(|blk| {
+            let (w, new) = build(blk.key, Some(&**blk));
+            (w, new.map(|b| **blk = b).is_some())
         })
         .collect();
+    drop(rebuilt);
     let built_aside: Vec<_> = (aside.par_iter().with_min_len(min_len))
         .map(|&k| build(k, None))
         .collect();
@@ -728,9 +732,6 @@ where
     }
     (reshape(blocks, added, removed), jobs.len())
 }
-
-/// Blocks one parallel task of the in-place rebuild passes over (most are not rebuilt).
-const BLOCKS_PER_REBUILD_TASK: usize = 256;
 
 /// Remove the blocks of the `removed` keys and merge in the `added` blocks (keys not present),
 /// in place: a shape change usually removes or adds a block or two, and a fresh list would
