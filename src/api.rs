@@ -88,7 +88,7 @@ use crate::Vec3;
 pub use crate::clump::{ClumpModel, ClumpSphere};
 pub use crate::material::{Interaction, Material};
 pub use crate::measure::sensor::{SensorEvent, SensorShape};
-pub use crate::sim::StepStats;
+pub use crate::sim::{PhaseTimes, StepStats};
 pub use crate::world::factory::{FactoryConfig, Region};
 pub use crate::world::{ContactOptions, Motion, WallShape};
 
@@ -689,6 +689,19 @@ impl Simulation {
     /// seeds whose centre left the domain.
     pub fn step(&mut self) -> Result<StepStats> {
         let stats = crate::sim::step(&mut self.world, &mut self.factories)?;
+        self.observe_step(stats)
+    }
+
+    /// [`Simulation::step`] with the time of each stage added to `times` (the bench's stage
+    /// profile; the same result bit for bit).
+    pub fn step_profiled(&mut self, times: &mut PhaseTimes) -> Result<StepStats> {
+        let stats = crate::sim::step_profiled(&mut self.world, &mut self.factories, times)?;
+        self.observe_step(stats)
+    }
+
+    /// After a step: record a crushed seed, update the sensors, remove the seeds that left the
+    /// domain.
+    fn observe_step(&mut self, stats: StepStats) -> Result<StepStats> {
         if let Some(c) = &stats.crushed {
             self.record_crushed(c);
         }
