@@ -1,8 +1,9 @@
 //! Blind test with a user's own seed: a 7-sphere bent chain written to a clump file, seeds of
 //! several sizes (size SD 5 %), repose piles only (2 cylinder diameters x 2 lift speeds x 2
-//! replicates of the truth), cohesion hidden at a known magnitude. The loop names cohesion
-//! (or lists it among the candidates it cannot tell apart, with a next test that the truth's
-//! own result at that test decides for cohesion) and converges its magnitude within 15 %.
+//! replicates of the truth), cohesion hidden at a known magnitude. It requires that the loop
+//! name cohesion (or list it among the candidates it cannot tell apart, with a next test that
+//! the truth's own result at that test decides for cohesion) and converge its magnitude
+//! within 15 %.
 //! Piles of 80 seeds; the height map has 3 mm cells in 4 sectors and a line fit needs 4 points
 //! (`measure.surface_cell_m`, `surface_sectors`, `min_fit_points`), so that each sector of
 //! these small piles holds enough cells for its fit.
@@ -53,12 +54,14 @@ fn runs() -> Vec<RunKey> {
     out
 }
 
-/// Ignored: it does not pass yet. With this set-up (seed 3, cohesion 2e4 J/m^3) the loop
-/// reports `wall_friction`, lists cohesion among eight indistinguishable candidates with its
-/// first-order amplitude at 0 (not refined: not among the three best), error 6.80 -> 6.07,
-/// 240 simulations, 454 s on the shared 2-core machine. Run with `--ignored`.
+/// Ignored: it fails, and the data cannot make it pass. 2e4 J/m^3 of cohesion moves these
+/// 80-seed piles by +1.6 +- 1.1 deg in the mean angle (four random seeds per magnitude),
+/// against a pile-to-pile scatter of 1.8-4.8 deg; the loop's one-simulation sensitivity to
+/// cohesion is scatter, its first-order amplitude comes out at 0 (recovered/true 0.000). The
+/// loop reports `none`, error 5.90 -> 5.90, `wall_friction` indistinguishable, 124
+/// simulations, 694 s on the 2-core shared machine. See docs/closed_loop.md.
 #[test]
-#[ignore = "fails: cohesion's first-order amplitude is 0 on these piles (see the comment)"]
+#[ignore = "fails: 2e4 J/m^3 moves these piles less than their scatter; 694 s (see the comment)"]
 fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     let dir = std::env::temp_dir().join(format!("clumpdem-own-seed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -109,12 +112,10 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         d.error_after,
         d.simulations
     );
+    for w in &d.warnings {
+        eprintln!("warning: {w}");
+    }
     assert!(d.failures.is_empty(), "{:?}", d.failures);
-    assert!(
-        d.effect == "cohesion" || names.contains(&"cohesion"),
-        "{} {names:?}",
-        d.effect
-    );
     let fitted = d
         .candidates
         .iter()
@@ -127,6 +128,11 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
             .convergence
             .as_ref()
             .map(|c| (c.iterations, c.converged))
+    );
+    assert!(
+        d.effect == "cohesion" || names.contains(&"cohesion"),
+        "{} {names:?}",
+        d.effect
     );
     assert!((ratio - 1.0).abs() <= TOLERANCE, "ratio {ratio}");
     if !names.is_empty() {

@@ -8,8 +8,11 @@
 //! around θ, and the weighted least-squares step (with the base parameters' Gaussian prior
 //! around the declared values, and their bounds) is applied, until the step changes the
 //! predictions by less than half a standard deviation of the data (the replicate noise) or
-//! `MAX_ITERATIONS` is reached. The intervals come from the Gauss–Newton covariance
-//! (JᵀJ + prior)⁻¹, inflated by χ²/(n − k) when that exceeds one.
+//! `MAX_ITERATIONS` is reached. The estimate returned is the visited one (the first-order
+//! estimate included) whose simulated responses fit the data best: on small, noisy runs a
+//! step taken on finite differences that the run-to-run scatter dominates can make the fit
+//! worse, and it is not kept. The intervals come from the Gauss–Newton covariance
+//! (JᵀJ + prior)⁻¹ at that estimate, inflated by χ²/(n − k) when that exceeds one.
 
 use std::collections::BTreeMap;
 
@@ -53,7 +56,7 @@ pub struct Converged {
     pub residuals: Vec<f64>,
     /// Iterations taken.
     pub iterations: usize,
-    /// Whether the last step was below `STEP_TOLERANCE`.
+    /// Whether the last step was below `STEP_TOLERANCE` and the estimate is its starting point.
     pub converged: bool,
 }
 
@@ -139,7 +142,9 @@ pub fn converge(
     };
     let mut converged = false;
     let mut iterations = 0;
-    let mut last: Option<(Vec<f64>, Vec<Vec<f64>>)> = None;
+    // every estimate visited, with its simulated normalised misfit and, when taken there, the
+    // sensitivities: (theta, z, columns)
+    let mut visited: Vec<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>)> = vec![];
     while iterations < MAX_ITERATIONS {
         let f = est.predict(sim, data, &est.theta)?;
         let mut columns = vec![];
@@ -193,20 +198,29 @@ pub fn converge(
             .map(|i| (0..k).map(|j| delta[j] * columns[j][i]).sum())
             .collect();
         iterations += 1;
+        visited.push((est.theta.clone(), z, columns));
         if rms(&moved) < STEP_TOLERANCE {
             converged = true;
-            last = Some((z, columns));
             break;
         }
         for (t, d) in est.theta.iter_mut().zip(&delta) {
             *t += d;
         }
     }
-    let (z, columns) = match last {
-        Some(l) => l,
-        None => (z_of(&est.predict(sim, data, &est.theta)?), vec![]),
-    };
-    let chi2: f64 = z.iter().map(|r| r * r).sum();
+    if !converged {
+        let z = z_of(&est.predict(sim, data, &est.theta)?);
+        visited.push((est.theta.clone(), z, vec![]));
+    }
+    // the estimate is the visited one whose simulation fits best: a step that the
+    // simulations' run-to-run scatter sends the wrong way is not kept
+    let chi2_of = |z: &[f64]| -> f64 { z.iter().map(|r| r * r).sum() };
+    let best = (0..visited.len())
+        .min_by(|&a, &b| chi2_of(&visited[a].1).total_cmp(&chi2_of(&visited[b].1)))
+        .expect("at least one estimate is simulated");
+    converged &= best == visited.len() - 1;
+    let (theta, z, columns) = visited.swap_remove(best);
+    est.theta = theta;
+    let chi2 = chi2_of(&z);
     let intervals = intervals(cfg, &est, &columns, chi2, z.len())?;
     let mut base = BTreeMap::new();
     for (p, d) in cfg.parameters.iter().zip(&est.theta) {
@@ -228,8 +242,8 @@ pub fn converge(
     })
 }
 
-/// 95 % intervals from the Gauss–Newton covariance (empty when the iteration did not
-/// converge: the last sensitivities are not those of the estimate).
+/// 95 % intervals from the Gauss–Newton covariance (empty when no sensitivities were taken
+/// at the estimate: the last step of an iteration that did not converge).
 fn intervals(
     cfg: &DiagnoseConfig,
     est: &Estimate,

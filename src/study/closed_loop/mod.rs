@@ -393,7 +393,8 @@ pub struct Candidate {
 pub struct Convergence {
     /// Gauss–Newton iterations.
     pub iterations: usize,
-    /// Whether the last step moved the predictions by less than half a standard deviation.
+    /// Whether the last step moved the predictions by less than half a standard deviation
+    /// (and the estimate kept is where that step started).
     pub converged: bool,
     /// 95 % intervals of the base parameters and of the effect's (or discrepancy's)
     /// parameter, from the Gauss–Newton covariance.
@@ -606,6 +607,63 @@ pub fn sigmas(data: &MeasuredData) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// Ratio of the data's replicate scatter to the lab scatter above which a diagnosis warns
+/// that the residuals are normalised by too small a scatter.
+pub const REPLICATE_SCATTER_WARNING: f64 = 1.5;
+
+/// A warning per observable whose replicates in the data scatter (pooled SD, at least 2
+/// degrees of freedom) by more than [`REPLICATE_SCATTER_WARNING`] times the lab scatter and
+/// the measurement uncertainty combined that the residuals are normalised by.
+pub fn replicate_warnings(data: &MeasuredData) -> Result<Vec<String>> {
+    let mut out = vec![];
+    for (name, (sd, dof)) in replicate_scatter(data) {
+        let spec = observable(&name)?;
+        let u = data
+            .rows
+            .iter()
+            .filter(|r| r.observable == name)
+            .filter_map(|r| r.uncertainty)
+            .fold(0.0, f64::max);
+        let assumed = (spec.model_scatter.powi(2) + u * u).sqrt();
+        if dof >= 2 && sd > REPLICATE_SCATTER_WARNING * assumed {
+            out.push(format!(
+                "the data's replicates of `{name}` scatter by {sd:.4} {unit} (pooled SD, {dof} \
+                 degrees of freedom), {:.1} times the {assumed:.4} {unit} the residuals are \
+                 normalised by (lab scatter and uncertainty): shifts of that size between \
+                 candidates are replicate noise, not evidence",
+                sd / assumed,
+                unit = spec.unit
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Per observable measured more than once in some run (same experiment, conditions and
+/// method): the SD between the data's replicates pooled over the runs (each run's squared
+/// deviations from its own mean over the degrees of freedom), and those degrees of freedom.
+pub fn replicate_scatter(data: &MeasuredData) -> BTreeMap<String, (f64, usize)> {
+    let mut groups: BTreeMap<(String, String, String), Vec<f64>> = BTreeMap::new();
+    for r in data.rows.iter().filter(|r| r.value.is_finite()) {
+        let method = r.method.clone().unwrap_or_default();
+        groups
+            .entry((r.observable.clone(), r.run_key().label(), method))
+            .or_default()
+            .push(r.value);
+    }
+    let mut pooled: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for ((name, _, _), v) in groups.into_iter().filter(|(_, v)| v.len() > 1) {
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let e = pooled.entry(name).or_insert((0.0, 0));
+        e.0 += v.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
+        e.1 += v.len() - 1;
+    }
+    pooled
+        .into_iter()
+        .map(|(k, (ss, dof))| (k, ((ss / dof as f64).sqrt(), dof)))
+        .collect()
+}
+
 /// The simulations a diagnosis shares across data sets of the same runs: the declared model,
 /// its base-parameter steps, and each effect at its reference value.
 pub struct Sensitivities {
@@ -780,6 +838,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         .collect();
     enough_observations(usable.len(), cfg.parameters.len())?;
     let (library, mut warnings) = cfg.candidate_effects()?;
+    warnings.extend(replicate_warnings(data)?);
     let (first, first_fits) = score_candidates(cfg, &sens, &sigma, data, &usable, &library)?;
     let stuck = stuck_rows(&first_fits, cfg.unexplained_error);
     let not_explained: Vec<NotExplained> = stuck
@@ -1047,6 +1106,8 @@ fn refine(
     order.sort_by(|&a, &b| candidates[a].bic.total_cmp(&candidates[b].bic));
     order.truncate(REFINED_CANDIDATES);
     order.insert(0, 0);
+    let none_first = candidates[0].chi2;
+    let mut refined = vec![false; candidates.len()];
     let mut warnings = vec![];
     for k in order {
         let extra = match (&candidates[k].discrepancy, k) {
@@ -1057,15 +1118,35 @@ fn refine(
         };
         let start = fits[k].beta.clone();
         match converge::converge(cfg, sim, data, sigma, usable, &extra, start) {
-            Ok(c) => rescore(&mut candidates[k], &extra, c, usable.len()),
+            Ok(c) => {
+                rescore(&mut candidates[k], &extra, c, usable.len());
+                refined[k] = true;
+            }
             Err(e) => warnings.push(format!(
                 "`{}`: the Gauss-Newton refinement failed ({e}); its first-order fit is kept",
                 candidates[k].effect
             )),
         }
     }
+    if refined[0] {
+        let shift = candidates[0].chi2 - none_first;
+        for k in (1..candidates.len()).filter(|&k| !refined[k]) {
+            rebase(&mut candidates[k], shift, usable.len());
+        }
+    }
     set_explained(candidates);
     warnings
+}
+
+/// Move the chi^2 of a candidate that kept its first-order fit by `shift`, the change of
+/// `none`'s chi^2 on re-simulation: it keeps its first-order gain over `none` (its first-order
+/// chi^2 and `none`'s come from the same simulations; compared raw with a re-simulated `none`,
+/// the re-simulation's own scatter would count as its gain or loss).
+fn rebase(c: &mut Candidate, shift: f64, n: usize) {
+    c.chi2 = (c.chi2 + shift).max(0.0);
+    c.bic = bic(c.chi2, c.parameters_fitted, n);
+    c.criterion = c.bic;
+    c.aic = aic(c.chi2, c.parameters_fitted);
 }
 
 /// Put a converged fit into its candidate.
@@ -1504,6 +1585,46 @@ mod tests {
         // moved by more than half by a candidate (still beyond 2): not reported
         let moved = [fit(vec![5.0]), fit(vec![2.4])];
         assert_eq!(stuck_rows(&moved, 2.0), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_candidate_left_unrefined_keeps_its_first_order_gain_over_none() {
+        let mut c = candidate("wall_friction", 0.0, 0.0);
+        c.chi2 = 40.0;
+        c.parameters_fitted = 3;
+        rebase(&mut c, 25.0, 20);
+        assert!((c.chi2 - 65.0).abs() < 1e-12);
+        assert!((c.bic - (65.0 + 3.0 * 20f64.ln())).abs() < 1e-9 && c.criterion == c.bic);
+        rebase(&mut c, -100.0, 20);
+        assert_eq!(c.chi2, 0.0);
+    }
+
+    #[test]
+    fn replicates_that_scatter_beyond_the_lab_scatter_draw_a_warning() {
+        let row = |lift: &str, replicate: u32, value: f64| Observation {
+            experiment: "repose".into(),
+            conditions: [("lift_speed_m_s".to_string(), lift.to_string())].into(),
+            replicate,
+            observable: "angle_of_repose".into(),
+            value,
+            unit: "deg".into(),
+            uncertainty: None,
+            method: None,
+        };
+        let data = |spread: f64| MeasuredData {
+            condition_names: vec![],
+            rows: vec![
+                row("0.1", 1, 25.0 - spread),
+                row("0.1", 2, 25.0 + spread),
+                row("0.2", 1, 22.0 - spread),
+                row("0.2", 2, 22.0 + spread),
+            ],
+        };
+        let (sd, dof) = replicate_scatter(&data(4.0))["angle_of_repose"];
+        assert!((sd - 32f64.sqrt()).abs() < 1e-9 && dof == 2, "{sd} {dof}");
+        let w = replicate_warnings(&data(4.0)).unwrap();
+        assert!(w.len() == 1 && w[0].contains("`angle_of_repose`"), "{w:?}");
+        assert!(replicate_warnings(&data(1.0)).unwrap().is_empty());
     }
 
     #[test]

@@ -229,18 +229,32 @@ fn pair_shift(
 
 /// Rank the proposals of [`proposals`] by how well they separate `remaining` (at least two
 /// candidates) per unit of effort, best first (a proposal that failed to simulate for some
-/// candidate is left out).
+/// candidate is left out). Candidates that are one model (the same lab model and
+/// discrepancy, e.g. two effects both fitted at off) count once, as the first of them: no
+/// test separates them.
 pub fn next_tests(
     cfg: &DiagnoseConfig,
     sim: &Simulator,
     remaining: &[&Candidate],
 ) -> Result<Vec<NextTest>> {
-    if remaining.len() < 2 {
+    let mut distinct: Vec<&Candidate> = vec![];
+    let mut models = vec![];
+    for c in remaining {
+        let m = (model_of(&cfg.lab.model, c)?, c.discrepancy.clone());
+        if !models.contains(&m) {
+            models.push(m);
+            distinct.push(c);
+        }
+    }
+    if distinct.len() < 2 {
+        let names: Vec<&str> = remaining.iter().map(|c| c.effect.as_str()).collect();
         return Err(Error::invalid(format!(
-            "the next test separates at least two candidates ({} given)",
-            remaining.len()
+            "the next test separates at least two distinct models ({} given: {})",
+            distinct.len(),
+            names.join(", ")
         )));
     }
+    let remaining = &distinct[..];
     let runs = proposals(&cfg.lab, &cfg.next_test_experiments)?;
     let f = remaining
         .iter()
