@@ -7,7 +7,7 @@ use std::mem::size_of;
 use std::time::Instant;
 
 use clumpdem::api::{PhaseTimes, Simulation};
-use clumpdem::contact::fine_search::{BlockTotal, PairBlock, SpherePair, WallPair};
+use clumpdem::contact::fine_search::{BlockTotal, Listed, PairBlock, SpherePair, WallPair};
 use clumpdem::world::World;
 use rayon::prelude::*;
 
@@ -95,6 +95,24 @@ fn cached_triad(threads: usize) -> f64 {
     best
 }
 
+/// Bytes a contact loop moves over `blocks`: per block `fixed` (header and total) and its
+/// packed bodies (`snaps[0]` when it tests pairs, `snaps[1]`, a cache line each, when passed
+/// over), `per_tested` per tested pair and `per_touching` more per touching pair.
+fn block_bytes<T: Listed>(
+    blocks: &[PairBlock<T>],
+    fixed: f64,
+    snaps: [f64; 2],
+    per_tested: f64,
+    per_touching: f64,
+) -> f64 {
+    (blocks.iter())
+        .map(|b| {
+            let snap = if b.tested > 0 { snaps[0] } else { snaps[1] };
+            fixed + snap + b.tested as f64 * per_tested + b.total.contacts as f64 * per_touching
+        })
+        .sum()
+}
+
 /// Bytes each stage must at least read and write in one step of `w` as it is now, in the
 /// order of `PhaseTimes::phases`. The counting: every array element and record a stage reads
 /// or writes, once, at its size (`V`, `Q`, `M` above); a record read at random costs at least
@@ -119,30 +137,23 @@ fn bytes_per_step(w: &World) -> [f64; 8] {
     let total = size_of::<BlockTotal>() as f64;
     // seed blocks: the header, two packed bodies (a cache line each for a block passed over),
     // each tested pair (read, and written when touching) with two centres and radii, the total
-    let seeds: f64 = w
-        .contacts
-        .seed_blocks
-        .iter()
-        .map(|b| {
-            let tested = b.tested as f64;
-            let touching = b.total.contacts as f64;
-            let snaps = if b.tested > 0 { 2.0 * SNAP } else { 2.0 * LINE };
-            blk + snaps + tested * (pair + 2.0 * (V + 8.0)) + touching * pair + total
-        })
-        .sum();
+    let seeds = block_bytes(
+        &w.contacts.seed_blocks,
+        blk + total,
+        [2.0 * SNAP, 2.0 * LINE],
+        pair + 2.0 * (V + 8.0),
+        pair,
+    );
     let wblk = size_of::<PairBlock<WallPair>>() as f64;
     let wpair = size_of::<WallPair>() as f64;
-    let wall_forces: f64 = w
-        .contacts
-        .wall_blocks
-        .iter()
-        .map(|b| {
-            let tested = b.tested as f64;
-            let touching = b.total.contacts as f64;
-            let snaps = if b.tested > 0 { SNAP } else { LINE };
-            wblk + snaps + tested * (wpair + V + 8.0) + touching * wpair + total
-        })
-        .sum();
+    // wall blocks: as seed blocks, with one packed body and one sphere per tested pair
+    let wall_forces = block_bytes(
+        &w.contacts.wall_blocks,
+        wblk + total,
+        [SNAP, LINE],
+        wpair + V + 8.0,
+        wpair,
+    );
     // gather: the incidence (starts and entries) and one block total per entry; per body write
     // force, torque, rolling, budget, read and write vel and ang_mom, read rot, inertia, mass,
     // flags, write omega
