@@ -552,13 +552,22 @@ impl Simulation {
         cfg: FactoryConfig,
         rng_seed: u64,
     ) -> Result<FactoryId> {
+        self.add_factory_mixed(&[seed_type], cfg, rng_seed)
+    }
+
+    /// Add a factory creating seeds drawn uniformly from several `seed_types` (a size
+    /// distribution; one type is `add_factory`).
+    pub fn add_factory_mixed(
+        &mut self,
+        seed_types: &[SeedTypeId],
+        cfg: FactoryConfig,
+        rng_seed: u64,
+    ) -> Result<FactoryId> {
         let k = self.factories.len();
         cfg.validate(&format!("factories[{k}]"))?;
-        if seed_type.0 >= self.world.seed_types.len() {
-            return Err(Error::invalid(format!(
-                "factories[{k}]: no seed type {}",
-                seed_type.0
-            )));
+        let types: Vec<usize> = seed_types.iter().map(|t| t.0).collect();
+        if let Some(t) = types.iter().find(|&&t| t >= self.world.seed_types.len()) {
+            return Err(Error::invalid(format!("factories[{k}]: no seed type {t}")));
         }
         let (lo, hi) = match &cfg.region {
             Region::Box { min, max } => (*min, *max),
@@ -575,7 +584,7 @@ impl Simulation {
             return Err(self.outside(&format!("factories[{k}].region"), lo, hi));
         }
         self.factories
-            .push(Factory::new(cfg, seed_type.0, rng_seed)?);
+            .push(Factory::with_types(cfg, &types, rng_seed)?);
         Ok(FactoryId(k))
     }
 
@@ -614,29 +623,6 @@ impl Simulation {
         }
         self.world
             .add_seed(seed_type.0, position, orientation, velocity, Vec3::zeros())
-    }
-
-    /// Add a factory creating seeds drawn uniformly from several `seed_types` (a size
-    /// distribution), as `add_factory` does for one type.
-    pub fn add_factory_mixed(
-        &mut self,
-        seed_types: &[SeedTypeId],
-        cfg: FactoryConfig,
-        rng_seed: u64,
-    ) -> Result<FactoryId> {
-        let first = *seed_types
-            .first()
-            .ok_or_else(|| Error::invalid("factory: at least one seed type"))?;
-        let id = self.add_factory(first, cfg.clone(), rng_seed)?;
-        let types: Vec<usize> = seed_types.iter().map(|t| t.0).collect();
-        if let Some(t) = types.iter().find(|&&t| t >= self.world.seed_types.len()) {
-            return Err(Error::invalid(format!(
-                "factories[{}]: no seed type {t}",
-                id.0
-            )));
-        }
-        self.factories[id.0] = Factory::with_types(cfg, &types, rng_seed)?;
-        Ok(id)
     }
 
     /// Whether a factory has created all its seeds.
