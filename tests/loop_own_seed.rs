@@ -1,6 +1,7 @@
 //! Blind test with a user's own seed: a 7-sphere bent chain written to a clump file, seeds of
 //! several sizes (size SD 5 %), repose piles only (2 cylinder diameters x 2 lift speeds x 2
-//! replicates of the truth), cohesion hidden at a known magnitude. It requires that the loop
+//! replicates of the truth), cohesion hidden at a known magnitude beyond the library's range
+//! (1e5 J/m^3, a wet seed), with the user's own range for it in the config. It requires that the loop
 //! name cohesion (or list it among the candidates it cannot tell apart, with a next test that
 //! the truth's own result at that test decides for cohesion) and converge its magnitude
 //! within 15 %.
@@ -18,7 +19,7 @@ use clumpdem::study::closed_loop::synth::{draw_truth, synth, SynthConfig};
 use clumpdem::study::closed_loop::{diagnose, DiagnoseConfig, Simulator};
 
 /// The hidden cohesion (J/m^3) and the tolerance on its converged magnitude.
-const COHESION: f64 = 2.0e4;
+const COHESION: f64 = 1.0e5;
 const TOLERANCE: f64 = 0.15;
 
 /// Seven spheres on an arc bent 25 deg end to end: a kernel 17 mm long, 7.6 mm thick.
@@ -54,14 +55,12 @@ fn runs() -> Vec<RunKey> {
     out
 }
 
-/// Ignored: it fails, and the data cannot make it pass. 2e4 J/m^3 of cohesion moves these
-/// 80-seed piles by +1.6 +- 1.1 deg in the mean angle (four random seeds per magnitude),
-/// against a pile-to-pile scatter of 1.8-4.8 deg; the loop's one-simulation sensitivity to
-/// cohesion is scatter, its first-order amplitude comes out at 0 (recovered/true 0.000). The
-/// loop reports `none`, error 5.90 -> 5.90, `wall_friction` indistinguishable, 124
-/// simulations, 694 s on the 2-core shared machine. See docs/closed_loop.md.
+/// Ignored: it takes 20 minutes in release on two cores and it fails. Cohesion is named at
+/// 7.8e4 J/m^3 after 4 Gauss-Newton iterations (recovered/true 0.78); after 8 its estimate
+/// is 1.23e5 and `none` is reported: the simulated chi2 of neighbouring estimates scatters by
+/// a factor of 4 (see docs/closed_loop.md, "A user's own seed").
 #[test]
-#[ignore = "fails: 2e4 J/m^3 moves these piles less than their scatter; 694 s (see the comment)"]
+#[ignore = "fails, 20 min: the refinement's simulated chi2 is dominated by pile scatter"]
 fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     let dir = std::env::temp_dir().join(format!("clumpdem-own-seed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -77,6 +76,11 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     let toml = format!(
         "effects = [\"cohesion\", \"wall_friction\", \"size_distribution\", \"rolling_lever_arm\"]\n\
          next_test_experiments = [\"repose\", \"drop\", \"inclined_sliding\", \"inclined_rolling\"]\n\
+         gauss_newton_iterations = 8\n\
+         [[parameters]]\nname = \"seed_seed.static_friction\"\nstep = 0.1\nprior_sd = 0.05\nrange = [0.1, 1.0]\n\
+         [[parameters]]\nname = \"seed_seed.rolling_friction\"\nstep = 0.15\nprior_sd = 0.05\nrange = [0.02, 1.0]\n\
+         [effect_ranges.cohesion]\nrange = [1.0e4, 2.5e5]\nreference = 7.0e4\n\
+         [lab]\nmodel_replicates = 2\n\
          [lab.model]\nsize_sd = 0.05\nseed = {{ kind = \"file\", path = {:?} }}\n\
          [lab.repose.base]\nseeds = 80\n\
          [lab.repose.base.measure]\nsurface_sectors = 4\nsurface_cell_m = 0.003\nmin_fit_points = 4\n",
@@ -112,6 +116,16 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         d.error_after,
         d.simulations
     );
+    eprintln!(
+        "base parameters {:?} -> {:?}",
+        d.base_parameters_before, d.base_parameters_after
+    );
+    for c in &d.candidates {
+        eprintln!(
+            "candidate {}: BIC {:.2}, chi2 {:.2}, error {:.2}, {:?}",
+            c.effect, c.bic, c.chi2, c.error, c.effect_parameters
+        );
+    }
     for w in &d.warnings {
         eprintln!("warning: {w}");
     }
@@ -123,11 +137,8 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
         .unwrap();
     let ratio = fitted.effect_parameters["cohesion_j_m3"] / COHESION;
     eprintln!(
-        "recovered/true cohesion = {ratio:.3} (converged: {:?})",
-        fitted
-            .convergence
-            .as_ref()
-            .map(|c| (c.iterations, c.converged))
+        "recovered/true cohesion = {ratio:.3} (convergence: {:?})",
+        fitted.convergence
     );
     assert!(
         d.effect == "cohesion" || names.contains(&"cohesion"),

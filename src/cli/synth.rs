@@ -54,6 +54,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         Simulator::new(cfg.lab.clone()).with_progress(super::progress::simulations_spinner(false));
     let mut sc = SynthConfig::new(cfg.lab.model.clone());
     sc.replicates = a.replicates;
+    sc.effect_ranges = cfg.effect_ranges.clone();
     let (data, truth) = synth(&sc, &sim, &plan(&a.plan)?, &a.effect, a.seed)?;
     std::fs::write(&a.out, data.to_csv()).map_err(|e| Error::file("data file", &a.out, e))?;
     if let Some(t) = a.truth {

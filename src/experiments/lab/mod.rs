@@ -235,6 +235,15 @@ pub struct LabConfig {
     pub drum: drum::DrumConfig,
     /// Caliper sizing of a seed sample.
     pub sizing: sizing::SizingConfig,
+    /// Realisations (random seeds) the closed loop averages per prediction of the model: the
+    /// first is the model's own seed, so 1 is a single pile per run (1 to 64).
+    #[serde(skip_serializing_if = "is_one")]
+    pub model_replicates: u32,
+}
+
+/// Whether `n` is 1 (a single realisation, the default, left out of the written config).
+fn is_one(n: &u32) -> bool {
+    *n == 1
 }
 
 impl Default for LabConfig {
@@ -261,6 +270,7 @@ impl LabConfig {
             drop: drop::DropConfig::default(),
             drum: drum::DrumConfig::cheap(),
             sizing: sizing::SizingConfig::default(),
+            model_replicates: 1,
         }
     }
 
@@ -294,7 +304,15 @@ impl LabConfig {
         self.inclined_sliding.validate(&f("inclined_sliding"))?;
         self.inclined_rolling.validate(&f("inclined_rolling"))?;
         self.drop.validate_at(&f("drop"))?;
-        self.drum.validate_at(&f("drum"))
+        self.drum.validate_at(&f("drum"))?;
+        match (1..=64).contains(&self.model_replicates) {
+            true => Ok(()),
+            false => Err(Error::OutOfRange {
+                field: f("model_replicates"),
+                value: self.model_replicates.to_string(),
+                range: "1 to 64".into(),
+            }),
+        }
     }
 
     /// Run `experiment` at `conditions` with `model`; observables by name (unknown experiment

@@ -8,15 +8,16 @@
 //! around θ, and the weighted least-squares step (with the base parameters' Gaussian prior
 //! around the declared values, and their bounds) is applied, until the step changes the
 //! predictions by less than half a standard deviation of the data (the replicate noise) or
-//! `MAX_ITERATIONS` is reached. The estimate returned is the visited one (the first-order
+//! `gauss_newton_iterations` of the config is reached. The estimate returned is the visited one (the first-order
 //! estimate included) whose simulated responses fit the data best: on small, noisy runs a
 //! step taken on finite differences that the run-to-run scatter dominates can make the fit
-//! worse, and it is not kept. The intervals come from the Gauss–Newton covariance
+//! worse, and it is not kept. The path of estimates visited is reported. The intervals come from the Gauss–Newton covariance
 //! (JᵀJ + prior)⁻¹ at that estimate, inflated by χ²/(n − k) when that exceeds one.
 
 use std::collections::BTreeMap;
 
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 
 use super::effects::{apply, ModelEffect};
 use super::fit::{rms, Problem};
@@ -24,8 +25,17 @@ use super::{base_get, base_set, DiagnoseConfig, Discrepancy, MeasuredData, Simul
 use crate::error::{Error, Result};
 use crate::experiments::lab::LabModel;
 
-/// Gauss–Newton iterations at most (each simulates the data's runs at k + 1 models).
-pub const MAX_ITERATIONS: usize = 4;
+/// Gauss–Newton iterations at most by default (`DiagnoseConfig::gauss_newton_iterations`).
+pub const DEFAULT_ITERATIONS: usize = 4;
+
+/// One estimate visited by the refinement.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Visit {
+    /// The extra parameter there (the effect's parameter value or the discrepancy's value).
+    pub extra: Option<f64>,
+    /// Sum of squared normalised residuals of its simulated responses.
+    pub chi2: f64,
+}
 
 /// Stop when the step moves the normalised predictions by less than this RMS.
 pub const STEP_TOLERANCE: f64 = 0.5;
@@ -58,6 +68,8 @@ pub struct Converged {
     pub iterations: usize,
     /// Whether the last step was below `STEP_TOLERANCE` and the estimate is its starting point.
     pub converged: bool,
+    /// Every estimate visited, in order.
+    pub path: Vec<Visit>,
 }
 
 /// The fit's unknowns: deviations of the base parameters from the declared values, then the
@@ -145,7 +157,7 @@ pub fn converge(
     // every estimate visited, with its simulated normalised misfit and, when taken there, the
     // sensitivities: (theta, z, columns)
     let mut visited: Vec<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>)> = vec![];
-    while iterations < MAX_ITERATIONS {
+    while iterations < cfg.gauss_newton_iterations {
         let f = est.predict(sim, data, &est.theta)?;
         let mut columns = vec![];
         let mut centre = vec![];
@@ -214,6 +226,13 @@ pub fn converge(
     // the estimate is the visited one whose simulation fits best: a step that the
     // simulations' run-to-run scatter sends the wrong way is not kept
     let chi2_of = |z: &[f64]| -> f64 { z.iter().map(|r| r * r).sum() };
+    let path = visited
+        .iter()
+        .map(|(theta, z, _)| Visit {
+            extra: extra_value(extra, theta),
+            chi2: chi2_of(z),
+        })
+        .collect();
     let best = (0..visited.len())
         .min_by(|&a, &b| chi2_of(&visited[a].1).total_cmp(&chi2_of(&visited[b].1)))
         .expect("at least one estimate is simulated");
@@ -226,11 +245,7 @@ pub fn converge(
     for (p, d) in cfg.parameters.iter().zip(&est.theta) {
         base.insert(p.name.clone(), base_get(&cfg.lab.model, &p.name)? + d);
     }
-    let extra_value = match extra {
-        Extra::Effect(e) => Some(e.value_at(est.theta[k - 1])),
-        Extra::Discrepancy(_) => Some(est.theta[k - 1]),
-        Extra::Nothing => None,
-    };
+    let extra_value = extra_value(extra, &est.theta);
     Ok(Converged {
         base,
         extra: extra_value,
@@ -239,7 +254,18 @@ pub fn converge(
         residuals: z,
         iterations,
         converged,
+        path,
     })
+}
+
+/// The extra parameter at θ (none for `none`).
+fn extra_value(extra: &Extra, theta: &[f64]) -> Option<f64> {
+    let last = theta.last().copied();
+    match extra {
+        Extra::Effect(e) => last.map(|a| e.value_at(a)),
+        Extra::Discrepancy(_) => last,
+        Extra::Nothing => None,
+    }
 }
 
 /// 95 % intervals from the Gauss–Newton covariance (empty when no sensitivities were taken

@@ -218,10 +218,33 @@ fn carry(spec: &EffectSpec, v: f64, cheap: f64, base: f64) -> f64 {
     }
 }
 
+/// A user's own range and reference of an effect for the declared model (absolute values of
+/// the effect's parameter), in place of the library's carried ones: `[effect_ranges.cohesion]
+/// range = [2e4, 3e5]`, `reference = 5e4`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectRange {
+    /// Inclusive range of the parameter (the fitted magnitude stays within its top).
+    pub range: (f64, f64),
+    /// The value at which the loop simulates the effect's sensitivities.
+    pub reference: f64,
+}
+
 /// Effect `name` carried to `model`; an error naming the effect and its bounds when it is not
 /// applicable: its range is empty or inverted for this model, its reference does not move the
 /// parameter, or the model already has it.
 pub fn for_model(name: &str, model: &LabModel) -> Result<ModelEffect> {
+    for_model_with(name, model, None)
+}
+
+/// [`for_model`] with the user's own range and reference (`own`) in place of the carried
+/// library ones; an error when `own` lies outside the parameter's physical limits, leaves
+/// empty amplitude bounds, or is given for a switch.
+pub fn for_model_with(
+    name: &str,
+    model: &LabModel,
+    own: Option<&EffectRange>,
+) -> Result<ModelEffect> {
     let spec = effect(name)?;
     let not = |why: String| {
         Error::invalid(format!(
@@ -231,11 +254,16 @@ pub fn for_model(name: &str, model: &LabModel) -> Result<ModelEffect> {
     let base = base_value(name, model).map_err(|e| not(e.to_string()))?;
     let cheap = base_value(name, &LabModel::cheap())?;
     let (lo, hi) = spec.limits;
-    let mut range = (
-        carry(spec, spec.range.0, cheap, base).max(lo),
-        carry(spec, spec.range.1, cheap, base).min(hi),
-    );
-    let mut reference = carry(spec, spec.reference, cheap, base);
+    let (mut range, mut reference) = match own {
+        Some(own) => check_own(spec, own)?,
+        None => (
+            (
+                carry(spec, spec.range.0, cheap, base).max(lo),
+                carry(spec, spec.range.1, cheap, base).min(hi),
+            ),
+            carry(spec, spec.reference, cheap, base),
+        ),
+    };
     if spec.integer {
         range = (range.0.ceil(), range.1.floor());
         reference = reference.round();
@@ -269,6 +297,38 @@ pub fn for_model(name: &str, model: &LabModel) -> Result<ModelEffect> {
         )));
     }
     Ok(m)
+}
+
+/// The user's range and reference of `spec`, checked against its physical limits.
+fn check_own(spec: &EffectSpec, own: &EffectRange) -> Result<((f64, f64), f64)> {
+    let field = format!("effect_ranges.{}", spec.name);
+    if spec.switch || spec.name == "none" {
+        return Err(Error::invalid(format!(
+            "{field}: `{}` is a switch, it has no range",
+            spec.name
+        )));
+    }
+    let (lo, hi) = spec.limits;
+    let inside = |v: f64| v.is_finite() && (lo..=hi).contains(&v);
+    let (a, b) = own.range;
+    if !(inside(a) && inside(b) && a < b) {
+        return Err(Error::OutOfRange {
+            field: format!("{field}.range"),
+            value: format!("[{a}, {b}]"),
+            range: format!(
+                "[low, high] with {lo} <= low < high <= {hi} ({})",
+                spec.parameter
+            ),
+        });
+    }
+    if !(a..=b).contains(&own.reference) {
+        return Err(Error::OutOfRange {
+            field: format!("{field}.reference"),
+            value: own.reference.to_string(),
+            range: format!("[{a}, {b}] (its range)"),
+        });
+    }
+    Ok((own.range, own.reference))
 }
 
 /// An effect with its parameter value, as `synth` writes it into the truth file and
@@ -349,5 +409,43 @@ mod tests {
         m.contact.rolling.lever = LeverArm::CentreOfMass;
         let err = for_model("rolling_lever_arm", &m).unwrap_err().to_string();
         assert!(err.contains("already has it"), "{err}");
+    }
+
+    #[test]
+    fn a_users_own_range_replaces_the_carried_one() {
+        let own = EffectRange {
+            range: (1.0e4, 3.0e5),
+            reference: 5.0e4,
+        };
+        let e = for_model_with("cohesion", &LabModel::cheap(), Some(&own)).unwrap();
+        assert_eq!((e.range, e.reference), ((1.0e4, 3.0e5), 5.0e4));
+        // amplitude a: cohesion = 0 + a 5e4, so the top 3e5 is a = 6 (library: 2.5)
+        let (lo, hi) = e.amplitude_bounds();
+        assert!(lo == 0.0 && (hi - 6.0).abs() < 1e-12, "{lo} {hi}");
+    }
+
+    #[test]
+    fn a_bad_own_range_names_its_field() {
+        let m = LabModel::cheap();
+        let err = |name: &str, range: (f64, f64), reference: f64| {
+            let own = EffectRange { range, reference };
+            for_model_with(name, &m, Some(&own))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = err("cohesion", (1.0e4, 2.0e6), 5.0e4);
+        assert!(
+            e.contains("effect_ranges.cohesion.range") && e.contains("1000000"),
+            "{e}"
+        );
+        let e = err("cohesion", (3.0e5, 1.0e4), 5.0e4);
+        assert!(e.contains("effect_ranges.cohesion.range"), "{e}");
+        let e = err("cohesion", (1.0e4, 3.0e5), 5.0e5);
+        assert!(e.contains("effect_ranges.cohesion.reference"), "{e}");
+        let e = err("rolling_model", (0.0, 1.0), 1.0);
+        assert!(
+            e.contains("effect_ranges.rolling_model") && e.contains("switch"),
+            "{e}"
+        );
     }
 }

@@ -33,7 +33,10 @@ use crate::error::{check_positive, Error, Result};
 use crate::experiments::lab::{is_default_key, observable, LabConfig, LabModel};
 pub use cache::DiskCache;
 pub use data::{MeasuredData, Observation, RunKey};
-pub use effects::{apply, effect, for_model, EffectSpec, EffectValue, ModelEffect, EFFECTS};
+pub use effects::{
+    apply, effect, for_model, for_model_with, EffectRange, EffectSpec, EffectValue, ModelEffect,
+    EFFECTS,
+};
 use fit::{aic, bic, rms, Problem};
 
 /// A base parameter that the loop calibrates.
@@ -95,11 +98,17 @@ pub struct DiagnoseConfig {
     /// RMS of normalised residuals above which the residual after the chosen candidate is
     /// reported as not explained by any candidate.
     pub unexplained_error: f64,
+    /// Gauss-Newton iterations at most in the refinement of a candidate on re-simulated
+    /// responses (1 to 50; each simulates the data's runs at k + 1 models).
+    pub gauss_newton_iterations: usize,
     /// How each observable was measured when the data's `method` cell is empty (observable
     /// to method name, e.g. `angle_of_repose = "cone_fit"`; not listed: its default method).
     pub methods: BTreeMap<String, String>,
     /// The experiments the next test is chosen from (empty: every experiment of the lab).
     pub next_test_experiments: Vec<String>,
+    /// The user's own range and reference of an effect for the declared model (effect name
+    /// to [`EffectRange`]), in place of the library's carried ones.
+    pub effect_ranges: BTreeMap<String, EffectRange>,
 }
 
 impl Default for DiagnoseConfig {
@@ -120,8 +129,10 @@ impl Default for DiagnoseConfig {
             bic_margin: 2.0,
             verify: true,
             unexplained_error: 2.0,
+            gauss_newton_iterations: converge::DEFAULT_ITERATIONS,
             methods: BTreeMap::new(),
             next_test_experiments: vec![],
+            effect_ranges: BTreeMap::new(),
         }
     }
 }
@@ -159,6 +170,13 @@ impl DiagnoseConfig {
             }
         }
         crate::error::check_non_negative("bic_margin", self.bic_margin)?;
+        if !(1..=50).contains(&self.gauss_newton_iterations) {
+            return Err(Error::OutOfRange {
+                field: "gauss_newton_iterations".into(),
+                value: self.gauss_newton_iterations.to_string(),
+                range: "1 to 50".into(),
+            });
+        }
         MeasuredData::default().with_methods(&self.methods)?;
         next_test::proposals(&self.lab, &self.next_test_experiments)?;
         self.candidate_effects().map(|_| ())
@@ -168,13 +186,18 @@ impl DiagnoseConfig {
     /// effect left out because it does not apply (checked before any simulation).
     pub fn candidate_effects(&self) -> Result<(Vec<ModelEffect>, Vec<String>)> {
         let m = &self.lab.model;
+        for (name, own) in &self.effect_ranges {
+            effect(name).map_err(|e| Error::invalid(format!("effect_ranges: {e}")))?;
+            for_model_with(name, m, Some(own))?;
+        }
+        let carried = |name: &str| for_model_with(name, m, self.effect_ranges.get(name));
         if !self.effects.is_empty() {
-            let named = self.effects.iter().map(|e| for_model(e, m));
+            let named = self.effects.iter().map(|e| carried(e));
             return Ok((named.collect::<Result<_>>()?, vec![]));
         }
         let (mut kept, mut warnings) = (vec![], vec![]);
         for spec in EFFECTS.iter().skip(1) {
-            match for_model(spec.name, m) {
+            match carried(spec.name) {
                 Ok(e) => kept.push(e),
                 Err(e) => warnings.push(format!("{e}; left out")),
             }
@@ -211,8 +234,12 @@ pub struct Simulator {
 impl Simulator {
     /// A simulator of `lab` with an empty cache.
     pub fn new(lab: LabConfig) -> Self {
+        let single = LabConfig {
+            model_replicates: 1,
+            ..lab.clone()
+        };
         Simulator {
-            lab_key: serde_json::to_string(&lab).expect("lab serialises"),
+            lab_key: serde_json::to_string(&single).expect("lab serialises"),
             lab,
             cache: Mutex::new(HashMap::new()),
             disk: None,
@@ -268,7 +295,9 @@ impl Simulator {
     /// simulation is an error naming the run.
     pub fn simulate_one(&self, model: &LabModel, run: &RunKey) -> Result<BTreeMap<String, f64>> {
         let before = self.failures.lock().unwrap().len();
-        let v = self.predict(model, std::slice::from_ref(run)).remove(0);
+        let v = self
+            .predict_realisation(model, std::slice::from_ref(run))
+            .remove(0);
         match self.failures.lock().unwrap().get(before) {
             Some(f) => Err(Error::invalid(f.clone())),
             None => Ok(v),
@@ -320,22 +349,55 @@ impl Simulator {
         v
     }
 
-    /// Observables of every run under `model` (runs in parallel; a failed run gives none).
+    /// Observables of every run under `model`: the mean over the lab's `model_replicates`
+    /// realisations ([`realisations`]) of each observable that they give (a run whose every
+    /// realisation failed gives none).
     pub fn predict(&self, model: &LabModel, runs: &[RunKey]) -> Vec<BTreeMap<String, f64>> {
-        let mkey = serde_json::to_string(model).expect("model serialises");
-        if self.planning && runs.iter().any(|r| !self.cached(&mkey, r)) {
-            let request = runs
+        self.predict_mean(model, runs, self.lab.model_replicates)
+    }
+
+    /// Observables of every run under `model` itself, one realisation (a lab's own piles, as
+    /// `synth` makes them).
+    pub fn predict_realisation(
+        &self,
+        model: &LabModel,
+        runs: &[RunKey],
+    ) -> Vec<BTreeMap<String, f64>> {
+        self.predict_mean(model, runs, 1)
+    }
+
+    /// The mean over `replicates` realisations of `model` on every run (runs and realisations
+    /// in parallel).
+    fn predict_mean(
+        &self,
+        model: &LabModel,
+        runs: &[RunKey],
+        replicates: u32,
+    ) -> Vec<BTreeMap<String, f64>> {
+        let models = realisations(model, replicates);
+        let keys: Vec<String> = models
+            .iter()
+            .map(|m| serde_json::to_string(m).expect("model serialises"))
+            .collect();
+        let k = models.len();
+        let pairs: Vec<(usize, usize)> = (0..runs.len())
+            .flat_map(|r| (0..k).map(move |j| (r, j)))
+            .collect();
+        if self.planning && pairs.iter().any(|&(r, j)| !self.cached(&keys[j], &runs[r])) {
+            let request = pairs
                 .iter()
-                .map(|r| staged::PlannedSimulation {
-                    model: model.clone(),
-                    run: r.clone(),
+                .map(|&(r, j)| staged::PlannedSimulation {
+                    model: models[j].clone(),
+                    run: runs[r].clone(),
                 })
                 .collect();
             std::panic::panic_any(staged::Pending(request));
         }
-        runs.par_iter()
-            .map(|run| self.run_cached(&mkey, model, run))
-            .collect()
+        let out: Vec<BTreeMap<String, f64>> = pairs
+            .par_iter()
+            .map(|&(r, j)| self.run_cached(&keys[j], &models[j], &runs[r]))
+            .collect();
+        out.chunks(k).map(mean_observables).collect()
     }
 
     /// The prediction of every observation of `data` under `model` (NaN where missing).
@@ -350,6 +412,35 @@ impl Simulator {
             })
             .collect()
     }
+}
+
+/// Step between the random seeds of a model's realisations (a large odd number, so that
+/// realisations of nearby seeds do not share seeds).
+const REALISATION_SEED_STEP: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// The `replicates` realisations of `model` the loop averages: the model itself, then the
+/// same model with its random seed moved by multiples of [`REALISATION_SEED_STEP`].
+pub fn realisations(model: &LabModel, replicates: u32) -> Vec<LabModel> {
+    (0..replicates.max(1) as u64)
+        .map(|j| LabModel {
+            random_seed: model
+                .random_seed
+                .wrapping_add(j.wrapping_mul(REALISATION_SEED_STEP)),
+            ..model.clone()
+        })
+        .collect()
+}
+
+/// The mean of each observable over the realisations that give it.
+fn mean_observables(runs: &[BTreeMap<String, f64>]) -> BTreeMap<String, f64> {
+    let mut sum: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    for (name, v) in runs.iter().flatten() {
+        let e = sum.entry(name.clone()).or_insert((0.0, 0));
+        *e = (e.0 + v, e.1 + 1);
+    }
+    sum.into_iter()
+        .map(|(k, (s, n))| (k, s / n as f64))
+        .collect()
 }
 
 /// One candidate's score.
@@ -399,6 +490,10 @@ pub struct Convergence {
     /// 95 % intervals of the base parameters and of the effect's (or discrepancy's)
     /// parameter, from the Gauss–Newton covariance.
     pub intervals: BTreeMap<String, (f64, f64)>,
+    /// Every estimate visited, in order (the first-order one first): its extra parameter
+    /// and the chi^2 of its simulated responses.
+    #[serde(default)]
+    pub path: Vec<converge::Visit>,
 }
 
 /// How a set-up or measurement discrepancy changes one observable: data = model + offset, or
@@ -1178,6 +1273,7 @@ fn rescore(c: &mut Candidate, extra: &converge::Extra, conv: converge::Converged
         iterations: conv.iterations,
         converged: conv.converged,
         intervals: conv.intervals,
+        path: conv.path,
     });
 }
 
@@ -1653,5 +1749,49 @@ mod tests {
             "{e}"
         );
         assert_eq!(sim.simulations.load(std::sync::atomic::Ordering::SeqCst), 0);
+    }
+
+    #[test]
+    fn a_prediction_is_the_mean_over_the_realisations_that_give_each_observable() {
+        let m = LabModel::cheap();
+        let r = realisations(&m, 3);
+        assert_eq!(r[0], m);
+        assert!(r[1].random_seed != m.random_seed && r[2].random_seed != r[1].random_seed);
+        let run = |pairs: &[(&str, f64)]| -> BTreeMap<String, f64> {
+            pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+        };
+        let mean = mean_observables(&[
+            run(&[("angle_of_repose", 30.0), ("pile_height", 0.03)]),
+            run(&[]),
+            run(&[("angle_of_repose", 33.0)]),
+        ]);
+        assert_eq!(mean["angle_of_repose"], 31.5);
+        assert_eq!(mean["pile_height"], 0.03);
+        let mut lab = LabConfig::cheap();
+        lab.model_replicates = 0;
+        let e = lab.validate_at("lab").unwrap_err().to_string();
+        assert!(
+            e.contains("lab.model_replicates") && e.contains("1 to 64"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_users_own_effect_range_reaches_the_candidates_and_a_bad_one_is_an_error() {
+        let mut cfg: DiagnoseConfig =
+            toml::from_str("[effect_ranges.cohesion]\nrange = [1.0e4, 3.0e5]\nreference = 5.0e4\n")
+                .unwrap();
+        let (kept, _) = cfg.candidate_effects().unwrap();
+        let c = kept.iter().find(|e| e.name == "cohesion").unwrap();
+        assert_eq!((c.range, c.reference), ((1.0e4, 3.0e5), 5.0e4));
+        cfg.effect_ranges.insert(
+            "moisture".into(),
+            EffectRange {
+                range: (0.0, 1.0),
+                reference: 0.5,
+            },
+        );
+        let e = cfg.candidate_effects().unwrap_err().to_string();
+        assert!(e.contains("effect_ranges") && e.contains("moisture"), "{e}");
     }
 }

@@ -12,7 +12,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{diagnose, shared_models, DiagnoseConfig, Diagnosis, MeasuredData, RunKey, Simulator};
+use super::{
+    diagnose, realisations, shared_models, DiagnoseConfig, Diagnosis, MeasuredData, RunKey,
+    Simulator,
+};
 use crate::error::Result;
 use crate::experiments::lab::LabModel;
 
@@ -47,12 +50,16 @@ pub fn first_simulations(
     data: &MeasuredData,
 ) -> Result<Vec<PlannedSimulation>> {
     let runs = data.runs();
+    let k = cfg.lab.model_replicates;
     Ok(shared_models(cfg)?
-        .into_iter()
+        .iter()
         .flat_map(|m| {
-            runs.iter().map(move |r| PlannedSimulation {
-                model: m.clone(),
-                run: r.clone(),
+            let models = realisations(m, k);
+            runs.iter().flat_map(move |r| {
+                models.clone().into_iter().map(|model| PlannedSimulation {
+                    model,
+                    run: r.clone(),
+                })
             })
         })
         .collect())

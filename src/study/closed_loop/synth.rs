@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::data::{MeasuredData, Observation, RunKey};
-use super::effects::{apply, effect, for_model, EFFECTS};
+use super::effects::{apply, effect, for_model_with, EffectRange, EFFECTS};
 use super::{base_get, base_set, Simulator};
 use crate::error::Result;
 use crate::experiments::lab::{is_default_key, observable, Conditions, LabModel};
@@ -105,6 +105,8 @@ pub struct SynthConfig {
     pub replicates: u32,
     /// The effect's magnitude (None: drawn at random within its range for the model).
     pub magnitude: Option<f64>,
+    /// The user's own effect ranges (as in the diagnose config), in place of the carried ones.
+    pub effect_ranges: BTreeMap<String, EffectRange>,
 }
 
 impl SynthConfig {
@@ -119,6 +121,7 @@ impl SynthConfig {
             noise: 0.5,
             replicates: 1,
             magnitude: None,
+            effect_ranges: BTreeMap::new(),
         }
     }
 }
@@ -130,7 +133,7 @@ pub fn draw_truth(cfg: &SynthConfig, effect_name: &str, seed: u64) -> Result<(Tr
         "random" => EFFECTS[rng.gen_range(0..EFFECTS.len())].name,
         n => effect(n)?.name,
     };
-    let spec = for_model(name, &cfg.model)?;
+    let spec = for_model_with(name, &cfg.model, cfg.effect_ranges.get(name))?;
     let mut m = cfg.model.clone();
     let mut base = BTreeMap::new();
     for (p, d) in &cfg.offsets {
@@ -178,7 +181,7 @@ pub fn synth(
             random_seed: model.random_seed + 100 * rep as u64,
             ..model.clone()
         };
-        let out = sim.predict(&m, runs);
+        let out = sim.predict_realisation(&m, runs);
         for (run, obs) in runs.iter().zip(out) {
             for (name, value) in obs {
                 if name == "seeds_lost" || !is_default_key(&name) {
