@@ -55,12 +55,12 @@ fn runs() -> Vec<RunKey> {
     out
 }
 
-/// Ignored: it takes 20 minutes in release on two cores and it fails. Cohesion is named at
-/// 7.8e4 J/m^3 after 4 Gauss-Newton iterations (recovered/true 0.78); after 8 its estimate
-/// is 1.23e5 and `none` is reported: the simulated chi2 of neighbouring estimates scatters by
-/// a factor of 4 (see docs/closed_loop.md, "A user's own seed").
+/// Ignored: it takes 32 minutes in release on two cores and it fails the 15 % criterion.
+/// Cohesion is named (BIC 52.6 against `none`'s 102.6, error 2.85 -> 1.59) at 1.22e5 J/m^3,
+/// 95 % interval 0.86e5-1.58e5: the interval holds the truth, but eight 80-seed piles fix the
+/// magnitude to +-29 %, not 15 % (see docs/closed_loop.md, "A user's own seed").
 #[test]
-#[ignore = "fails, 20 min: the refinement's simulated chi2 is dominated by pile scatter"]
+#[ignore = "fails the 15 % criterion (recovered/true 1.22, interval +-29 %); 32 min"]
 fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     let dir = std::env::temp_dir().join(format!("clumpdem-own-seed-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -76,7 +76,7 @@ fn cohesion_hidden_in_piles_of_a_users_seed_is_found_and_measured() {
     let toml = format!(
         "effects = [\"cohesion\", \"wall_friction\", \"size_distribution\", \"rolling_lever_arm\"]\n\
          next_test_experiments = [\"repose\", \"drop\", \"inclined_sliding\", \"inclined_rolling\"]\n\
-         gauss_newton_iterations = 8\n\
+         gauss_newton_iterations = 6\n\
          [[parameters]]\nname = \"seed_seed.static_friction\"\nstep = 0.1\nprior_sd = 0.05\nrange = [0.1, 1.0]\n\
          [[parameters]]\nname = \"seed_seed.rolling_friction\"\nstep = 0.15\nprior_sd = 0.05\nrange = [0.02, 1.0]\n\
          [effect_ranges.cohesion]\nrange = [1.0e4, 2.5e5]\nreference = 7.0e4\n\

@@ -8,11 +8,14 @@
 //! around θ, and the weighted least-squares step (with the base parameters' Gaussian prior
 //! around the declared values, and their bounds) is applied, until the step changes the
 //! predictions by less than half a standard deviation of the data (the replicate noise) or
-//! `gauss_newton_iterations` of the config is reached. The estimate returned is the visited one (the first-order
-//! estimate included) whose simulated responses fit the data best: on small, noisy runs a
-//! step taken on finite differences that the run-to-run scatter dominates can make the fit
-//! worse, and it is not kept. The path of estimates visited is reported. The intervals come from the Gauss–Newton covariance
-//! (JᵀJ + prior)⁻¹ at that estimate, inflated by χ²/(n − k) when that exceeds one.
+//! `gauss_newton_iterations` of the config is reached. On small, noisy runs every parameter
+//! change gives every run another realisation, so a single simulation's misfit and a step's
+//! finite differences are mostly run-to-run scatter; the estimate returned is therefore taken
+//! on the response surface of all the points simulated (a linear response per observation
+//! fitted to every iterate and finite-difference point), within the range they cover, and
+//! its chi2 is the surface's. The path of estimates visited is reported. The intervals come
+//! from the covariance (JᵀJ + prior)⁻¹ with the surface's slopes as J, inflated by
+//! χ²/(n − k) when that exceeds one.
 
 use std::collections::BTreeMap;
 
@@ -66,7 +69,7 @@ pub struct Converged {
     pub residuals: Vec<f64>,
     /// Iterations taken.
     pub iterations: usize,
-    /// Whether the last step was below `STEP_TOLERANCE` and the estimate is its starting point.
+    /// Whether a step was below `STEP_TOLERANCE` before the iterations ran out.
     pub converged: bool,
     /// Every estimate visited, in order.
     pub path: Vec<Visit>,
@@ -157,8 +160,12 @@ pub fn converge(
     // every estimate visited, with its simulated normalised misfit and, when taken there, the
     // sensitivities: (theta, z, columns)
     let mut visited: Vec<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>)> = vec![];
+    // every simulated point, the finite-difference ones included: (theta, normalised
+    // predictions of the usable rows)
+    let mut samples: Vec<(Vec<f64>, Vec<f64>)> = vec![];
     while iterations < cfg.gauss_newton_iterations {
         let f = est.predict(sim, data, &est.theta)?;
+        samples.push((est.theta.clone(), normalised(&f)));
         let mut columns = vec![];
         let mut centre = vec![];
         let mut bounds = vec![];
@@ -169,6 +176,7 @@ pub fn converge(
             let h = if t[j] + h > hi { -h } else { h };
             t[j] += h;
             let g = est.predict(sim, data, &t)?;
+            samples.push((t.clone(), normalised(&g)));
             let col: Vec<f64> = normalised(&g)
                 .iter()
                 .zip(normalised(&f))
@@ -220,11 +228,10 @@ pub fn converge(
         }
     }
     if !converged {
-        let z = z_of(&est.predict(sim, data, &est.theta)?);
-        visited.push((est.theta.clone(), z, vec![]));
+        let f = est.predict(sim, data, &est.theta)?;
+        samples.push((est.theta.clone(), normalised(&f)));
+        visited.push((est.theta.clone(), z_of(&f), vec![]));
     }
-    // the estimate is the visited one whose simulation fits best: a step that the
-    // simulations' run-to-run scatter sends the wrong way is not kept
     let chi2_of = |z: &[f64]| -> f64 { z.iter().map(|r| r * r).sum() };
     let path = visited
         .iter()
@@ -233,11 +240,21 @@ pub fn converge(
             chi2: chi2_of(z),
         })
         .collect();
-    let best = (0..visited.len())
-        .min_by(|&a, &b| chi2_of(&visited[a].1).total_cmp(&chi2_of(&visited[b].1)))
-        .expect("at least one estimate is simulated");
-    converged &= best == visited.len() - 1;
-    let (theta, z, columns) = visited.swap_remove(best);
+    let measured: Vec<f64> = usable
+        .iter()
+        .map(|&i| data.rows[i].value / sigma[i])
+        .collect();
+    let (theta, z, columns) = match surface_estimate(&est, &samples, &measured)? {
+        Some(fit) => fit,
+        None => {
+            // too few points for the surface: the visited estimate whose simulation fits best
+            let best = (0..visited.len())
+                .min_by(|&a, &b| chi2_of(&visited[a].1).total_cmp(&chi2_of(&visited[b].1)))
+                .expect("at least one estimate is simulated");
+            converged &= best == visited.len() - 1;
+            visited.swap_remove(best)
+        }
+    };
     est.theta = theta;
     let chi2 = chi2_of(&z);
     let intervals = intervals(cfg, &est, &columns, chi2, z.len())?;
@@ -256,6 +273,71 @@ pub fn converge(
         converged,
         path,
     })
+}
+
+/// The estimate on the response surface of every simulated point: per row a linear response
+/// y(θ) = a + b·(θ − θ̄) fitted by least squares to all `samples` (so that the run-to-run
+/// scatter of single simulations averages out), then the prior-weighted, bounded
+/// least-squares θ on it, kept within the range of θ the samples cover. Returns θ, the
+/// normalised residuals of `measured` there and the surface's slope columns; `None` with
+/// fewer samples than k + 2 or a singular design.
+fn surface_estimate(
+    est: &Estimate,
+    samples: &[(Vec<f64>, Vec<f64>)],
+    measured: &[f64],
+) -> Result<Option<(Vec<f64>, Vec<f64>, Vec<Vec<f64>>)>> {
+    let k = est.theta.len();
+    let m = samples.len();
+    if m < k + 2 {
+        return Ok(None);
+    }
+    let bar: Vec<f64> = (0..k)
+        .map(|j| samples.iter().map(|(t, _)| t[j]).sum::<f64>() / m as f64)
+        .collect();
+    let x = DMatrix::from_fn(m, k + 1, |p, c| match c {
+        0 => 1.0,
+        c => samples[p].0[c - 1] - bar[c - 1],
+    });
+    let Some(inv) = (x.transpose() * &x).try_inverse() else {
+        return Ok(None);
+    };
+    let n = measured.len();
+    let y = DMatrix::from_fn(m, n, |p, i| samples[p].1[i]);
+    let coef = inv * x.transpose() * y; // (k + 1) x n
+    let a: Vec<f64> = (0..n).map(|i| coef[(0, i)]).collect();
+    let columns: Vec<Vec<f64>> = (0..k)
+        .map(|j| (0..n).map(|i| coef[(j + 1, i)]).collect())
+        .collect();
+    let (mut centre, mut bounds, mut prior) = (vec![], vec![], vec![]);
+    for j in 0..k {
+        let (_, (lo, hi)) = est.step_and_bounds(j, &bar)?;
+        let seen = samples.iter().map(|(t, _)| t[j]);
+        let (s_lo, s_hi) = seen.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+        let (c, sd) = match est.cfg.parameters.get(j) {
+            Some(p) => (-bar[j], p.prior_sd),
+            None => (0.0, f64::INFINITY),
+        };
+        centre.push(c);
+        prior.push(sd);
+        bounds.push((lo.max(s_lo) - bar[j] - c, hi.min(s_hi) - bar[j] - c));
+    }
+    let residual = |delta: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| measured[i] - a[i] - (0..k).map(|j| delta[j] * columns[j][i]).sum::<f64>())
+            .collect()
+    };
+    let problem = Problem {
+        z: residual(&centre),
+        columns: columns.clone(),
+        prior,
+        bounds,
+        group: vec![0; n],
+        names: (0..k).map(|j| format!("unknown {j}")).collect(),
+    };
+    let beta = problem.solve_rows(&vec![true; n])?;
+    let delta: Vec<f64> = beta.iter().zip(&centre).map(|(b, c)| b + c).collect();
+    let theta = bar.iter().zip(&delta).map(|(b, d)| b + d).collect();
+    Ok(Some((theta, residual(&delta), columns)))
 }
 
 /// The extra parameter at θ (none for `none`).
@@ -318,4 +400,63 @@ fn intervals(
         Extra::Nothing => {}
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Noisy single simulations of a linear response: the surface over all of them finds
+    /// the θ that the noise-free response puts on the data, which no single point shows.
+    #[test]
+    fn the_response_surface_averages_out_the_scatter_of_single_simulations() {
+        use rand::{Rng, SeedableRng};
+        let mut cfg = DiagnoseConfig::default();
+        for p in &mut cfg.parameters {
+            p.prior_sd = 10.0; // the surface, not the prior, is under test
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let est = Estimate {
+            cfg: &cfg,
+            extra: &Extra::Nothing,
+            theta: vec![0.0, 0.0],
+        };
+        // rows: y = a + b . theta, slopes in scatters per unit of mu
+        let (a, b) = (
+            [1.0, -2.0, 0.5, 3.0],
+            [[20.0, 5.0], [-4.0, 15.0], [10.0, 10.0], [0.0, 8.0]],
+        );
+        let response = |t: &[f64]| -> Vec<f64> {
+            (0..4)
+                .map(|i| a[i] + b[i][0] * t[0] + b[i][1] * t[1])
+                .collect()
+        };
+        let truth = [0.04, -0.03];
+        let measured = response(&truth);
+        let mut samples = vec![];
+        for p in 0..30 {
+            let t = vec![
+                -0.1 + 0.2 * (p % 5) as f64 / 4.0,
+                -0.1 + 0.2 * (p / 5) as f64 / 5.0,
+            ];
+            // scatter of +-1 normalised unit on every row
+            let y = response(&t)
+                .iter()
+                .map(|v| v + rng.gen_range(-1.0..1.0))
+                .collect();
+            samples.push((t, y));
+        }
+        let (theta, residuals, columns) = surface_estimate(&est, &samples, &measured)
+            .unwrap()
+            .unwrap();
+        assert!(
+            (theta[0] - truth[0]).abs() < 0.01 && (theta[1] - truth[1]).abs() < 0.01,
+            "{theta:?}"
+        );
+        assert!((columns[0][0] - 20.0).abs() < 3.0, "{columns:?}"); // 2 SE of the slope
+        assert!(residuals.iter().all(|r| r.abs() < 0.5), "{residuals:?}");
+        assert!(surface_estimate(&est, &samples[..3], &measured)
+            .unwrap()
+            .is_none());
+    }
 }

@@ -484,8 +484,8 @@ pub struct Candidate {
 pub struct Convergence {
     /// Gauss–Newton iterations.
     pub iterations: usize,
-    /// Whether the last step moved the predictions by less than half a standard deviation
-    /// (and the estimate kept is where that step started).
+    /// Whether a step moved the predictions by less than half a standard deviation before
+    /// the iterations ran out.
     pub converged: bool,
     /// 95 % intervals of the base parameters and of the effect's (or discrepancy's)
     /// parameter, from the Gauss–Newton covariance.
