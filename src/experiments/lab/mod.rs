@@ -305,14 +305,8 @@ impl LabConfig {
         self.inclined_rolling.validate(&f("inclined_rolling"))?;
         self.drop.validate_at(&f("drop"))?;
         self.drum.validate_at(&f("drum"))?;
-        match (1..=64).contains(&self.model_replicates) {
-            true => Ok(()),
-            false => Err(Error::OutOfRange {
-                field: f("model_replicates"),
-                value: self.model_replicates.to_string(),
-                range: "1 to 64".into(),
-            }),
-        }
+        let replicates = self.model_replicates as f64;
+        crate::error::check_range(&f("model_replicates"), replicates, 1.0, 64.0, true, true)
     }
 
     /// Run `experiment` at `conditions` with `model`; observables by name (unknown experiment

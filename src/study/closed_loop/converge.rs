@@ -165,31 +165,19 @@ pub fn converge(
     let mut samples: Vec<(Vec<f64>, Vec<f64>)> = vec![];
     while iterations < cfg.gauss_newton_iterations {
         let f = est.predict(sim, data, &est.theta)?;
-        samples.push((est.theta.clone(), normalised(&f)));
+        let y = normalised(&f);
+        samples.push((est.theta.clone(), y.clone()));
         let mut columns = vec![];
-        let mut centre = vec![];
         let mut bounds = vec![];
-        let mut prior = vec![];
         for j in 0..k {
             let (h, (lo, hi)) = est.step_and_bounds(j, &est.theta)?;
             let mut t = est.theta.clone();
             let h = if t[j] + h > hi { -h } else { h };
             t[j] += h;
-            let g = est.predict(sim, data, &t)?;
-            samples.push((t.clone(), normalised(&g)));
-            let col: Vec<f64> = normalised(&g)
-                .iter()
-                .zip(normalised(&f))
-                .map(|(a, b)| (a - b) / h)
-                .collect();
-            columns.push(col);
-            let (c, sd) = match cfg.parameters.get(j) {
-                Some(p) => (-est.theta[j], p.prior_sd),
-                None => (0.0, f64::INFINITY),
-            };
-            centre.push(c);
-            prior.push(sd);
-            bounds.push((lo - est.theta[j] - c, hi - est.theta[j] - c));
+            let g = normalised(&est.predict(sim, data, &t)?);
+            columns.push(g.iter().zip(&y).map(|(a, b)| (a - b) / h).collect());
+            samples.push((t, g));
+            bounds.push((lo, hi));
         }
         let z = z_of(&f);
         if z.iter()
@@ -200,20 +188,7 @@ pub fn converge(
                 "a simulated response of the Gauss-Newton step is not finite".to_string(),
             ));
         }
-        // the prior is centred on the declared values: solve for the step minus `centre`
-        let shifted: Vec<f64> = (0..z.len())
-            .map(|i| z[i] - (0..k).map(|j| centre[j] * columns[j][i]).sum::<f64>())
-            .collect();
-        let problem = Problem {
-            z: shifted,
-            columns: columns.clone(),
-            prior,
-            bounds,
-            group: vec![0; z.len()],
-            names: (0..k).map(|j| format!("unknown {j}")).collect(),
-        };
-        let beta = problem.solve_rows(&vec![true; z.len()])?;
-        let delta: Vec<f64> = beta.iter().zip(&centre).map(|(b, c)| b + c).collect();
+        let delta = prior_weighted_step(cfg, &est.theta, &z, &columns, &bounds)?;
         let moved: Vec<f64> = (0..z.len())
             .map(|i| (0..k).map(|j| delta[j] * columns[j][i]).sum())
             .collect();
@@ -308,36 +283,59 @@ fn surface_estimate(
     let columns: Vec<Vec<f64>> = (0..k)
         .map(|j| (0..n).map(|i| coef[(j + 1, i)]).collect())
         .collect();
-    let (mut centre, mut bounds, mut prior) = (vec![], vec![], vec![]);
+    let mut bounds = vec![];
     for j in 0..k {
         let (_, (lo, hi)) = est.step_and_bounds(j, &bar)?;
         let seen = samples.iter().map(|(t, _)| t[j]);
         let (s_lo, s_hi) = seen.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
-        let (c, sd) = match est.cfg.parameters.get(j) {
-            Some(p) => (-bar[j], p.prior_sd),
-            None => (0.0, f64::INFINITY),
-        };
-        centre.push(c);
-        prior.push(sd);
-        bounds.push((lo.max(s_lo) - bar[j] - c, hi.min(s_hi) - bar[j] - c));
+        bounds.push((lo.max(s_lo), hi.min(s_hi)));
     }
     let residual = |delta: &[f64]| -> Vec<f64> {
         (0..n)
             .map(|i| measured[i] - a[i] - (0..k).map(|j| delta[j] * columns[j][i]).sum::<f64>())
             .collect()
     };
-    let problem = Problem {
-        z: residual(&centre),
-        columns: columns.clone(),
-        prior,
-        bounds,
-        group: vec![0; n],
-        names: (0..k).map(|j| format!("unknown {j}")).collect(),
-    };
-    let beta = problem.solve_rows(&vec![true; n])?;
-    let delta: Vec<f64> = beta.iter().zip(&centre).map(|(b, c)| b + c).collect();
+    let misfit: Vec<f64> = (0..n).map(|i| measured[i] - a[i]).collect();
+    let delta = prior_weighted_step(est.cfg, &bar, &misfit, &columns, &bounds)?;
     let theta = bar.iter().zip(&delta).map(|(b, d)| b + d).collect();
     Ok(Some((theta, residual(&delta), columns)))
+}
+
+/// The bounded least-squares step δ from θ0 on the normalised misfit `z` with sensitivity
+/// `columns`, θ0 + δ within `bounds`, and the base parameters' Gaussian prior centred on
+/// the declared values (θ = 0): solved for δ minus that centre.
+fn prior_weighted_step(
+    cfg: &DiagnoseConfig,
+    theta0: &[f64],
+    z: &[f64],
+    columns: &[Vec<f64>],
+    bounds: &[(f64, f64)],
+) -> Result<Vec<f64>> {
+    let k = theta0.len();
+    let (mut centre, mut prior, mut shifted_bounds) = (vec![], vec![], vec![]);
+    for j in 0..k {
+        let (c, sd) = match cfg.parameters.get(j) {
+            Some(p) => (-theta0[j], p.prior_sd),
+            None => (0.0, f64::INFINITY),
+        };
+        let (lo, hi) = bounds[j];
+        centre.push(c);
+        prior.push(sd);
+        shifted_bounds.push((lo - theta0[j] - c, hi - theta0[j] - c));
+    }
+    let shifted: Vec<f64> = (0..z.len())
+        .map(|i| z[i] - (0..k).map(|j| centre[j] * columns[j][i]).sum::<f64>())
+        .collect();
+    let problem = Problem {
+        z: shifted,
+        columns: columns.to_vec(),
+        prior,
+        bounds: shifted_bounds,
+        group: vec![0; z.len()],
+        names: (0..k).map(|j| format!("unknown {j}")).collect(),
+    };
+    let beta = problem.solve_rows(&vec![true; z.len()])?;
+    Ok(beta.iter().zip(&centre).map(|(b, c)| b + c).collect())
 }
 
 /// The extra parameter at θ (none for `none`).

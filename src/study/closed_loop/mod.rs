@@ -170,13 +170,8 @@ impl DiagnoseConfig {
             }
         }
         crate::error::check_non_negative("bic_margin", self.bic_margin)?;
-        if !(1..=50).contains(&self.gauss_newton_iterations) {
-            return Err(Error::OutOfRange {
-                field: "gauss_newton_iterations".into(),
-                value: self.gauss_newton_iterations.to_string(),
-                range: "1 to 50".into(),
-            });
-        }
+        let iterations = self.gauss_newton_iterations as f64;
+        crate::error::check_range("gauss_newton_iterations", iterations, 1.0, 50.0, true, true)?;
         MeasuredData::default().with_methods(&self.methods)?;
         next_test::proposals(&self.lab, &self.next_test_experiments)?;
         self.candidate_effects().map(|_| ())
@@ -1771,7 +1766,7 @@ mod tests {
         lab.model_replicates = 0;
         let e = lab.validate_at("lab").unwrap_err().to_string();
         assert!(
-            e.contains("lab.model_replicates") && e.contains("1 to 64"),
+            e.contains("lab.model_replicates") && e.contains("[1, 64]"),
             "{e}"
         );
     }
