@@ -10,6 +10,7 @@
 use std::time::Instant;
 
 use clap::Parser;
+use clumpdem::api::PhaseTimes;
 use clumpdem::experiments::hopper::{Hopper, HopperClump, HopperConfig};
 use serde::Serialize;
 
@@ -56,6 +57,9 @@ struct Args {
     /// Random seed of the lattice.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Time each stage of the timed steps (`step_profiled`) and report it per touching pair.
+    #[arg(long)]
+    profile: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -93,6 +97,8 @@ struct Report {
     fill_s: f64,
     settle_steps: u64,
     settle_s: f64,
+    /// With `--profile`: each stage's time per touching pair and step (ns), in step order.
+    stages_ns_per_touching_pair: Option<Vec<(&'static str, f64)>>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -152,9 +158,13 @@ fn main() -> anyhow::Result<()> {
         .steps
         .unwrap_or(((t1 - hopper.sim.time()) / dt).ceil().max(1.0) as u64);
     let (mut pairs, mut seeds) = (0usize, 0usize);
+    let mut times = PhaseTimes::default();
     let start = Instant::now();
     for _ in 0..steps {
-        let s = hopper.step()?;
+        let s = match a.profile {
+            true => hopper.step_profiled(&mut times)?,
+            false => hopper.step()?,
+        };
         pairs += s.contacts + s.wall_contacts;
         seeds += hopper.sim.seed_count();
     }
@@ -191,6 +201,7 @@ fn main() -> anyhow::Result<()> {
         fill_s,
         settle_steps,
         settle_s,
+        stages_ns_per_touching_pair: a.profile.then(|| stage_costs(&times)),
     };
     if a.json {
         println!("{}", serde_json::to_string(&r)?);
@@ -231,6 +242,17 @@ fn print_text(r: &Report) {
     if let Some(p) = r.peak_memory_bytes {
         println!("peak memory {:.1} MB", p as f64 / 1e6);
     }
+    for (name, ns) in r.stages_ns_per_touching_pair.iter().flatten() {
+        println!("  {name:<18} {ns:8.1} ns per touching pair and step");
+    }
+}
+
+/// Each stage's time per touching pair and step (ns).
+fn stage_costs(t: &PhaseTimes) -> Vec<(&'static str, f64)> {
+    let per = 1e9 / (t.touching.max(1) as f64);
+    let mut out: Vec<_> = t.phases().iter().map(|(n, s)| (*n, s * per)).collect();
+    out.push(("step", t.total() * per));
+    out
 }
 
 /// Peak resident memory of this process (VmHWM of /proc/self/status), where Linux gives it.

@@ -16,8 +16,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::api::{
-    Domain, MeshOptions, Motion, PartId, SeedTypeId, Simulation, SimulationConfig, StepStats,
-    WallShape,
+    Domain, MeshOptions, Motion, PartId, PhaseTimes, SeedTypeId, Simulation, SimulationConfig,
+    StepStats, WallShape,
 };
 use crate::clump::ClumpModel;
 use crate::error::{check_positive, check_range, Error, Result};
@@ -671,6 +671,11 @@ impl Hopper {
     /// One step.
     pub fn step(&mut self) -> Result<StepStats> {
         self.sim.step()
+    }
+
+    /// One step with the time of each of its stages added to `times` (the same step).
+    pub fn step_profiled(&mut self, times: &mut PhaseTimes) -> Result<StepStats> {
+        self.sim.step_profiled(times)
     }
 
     /// Mass of one seed (kg).

@@ -34,6 +34,8 @@ pub const DEFAULT_ITERATIONS: usize = 4;
 /// One estimate visited by the refinement.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Visit {
+    /// The base parameters there (absolute values).
+    pub base: BTreeMap<String, f64>,
     /// The extra parameter there (the effect's parameter value or the discrepancy's value).
     pub extra: Option<f64>,
     /// Sum of squared normalised residuals of its simulated responses.
@@ -210,11 +212,14 @@ pub fn converge(
     let chi2_of = |z: &[f64]| -> f64 { z.iter().map(|r| r * r).sum() };
     let path = visited
         .iter()
-        .map(|(theta, z, _)| Visit {
-            extra: extra_value(extra, theta),
-            chi2: chi2_of(z),
+        .map(|(theta, z, _)| {
+            Ok(Visit {
+                base: absolute_base(cfg, theta)?,
+                extra: extra_value(extra, theta),
+                chi2: chi2_of(z),
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let measured: Vec<f64> = usable
         .iter()
         .map(|&i| data.rows[i].value / sigma[i])
@@ -233,10 +238,7 @@ pub fn converge(
     est.theta = theta;
     let chi2 = chi2_of(&z);
     let intervals = intervals(cfg, &est, &columns, chi2, z.len())?;
-    let mut base = BTreeMap::new();
-    for (p, d) in cfg.parameters.iter().zip(&est.theta) {
-        base.insert(p.name.clone(), base_get(&cfg.lab.model, &p.name)? + d);
-    }
+    let base = absolute_base(cfg, &est.theta)?;
     let extra_value = extra_value(extra, &est.theta);
     Ok(Converged {
         base,
@@ -336,6 +338,15 @@ fn prior_weighted_step(
     };
     let beta = problem.solve_rows(&vec![true; z.len()])?;
     Ok(beta.iter().zip(&centre).map(|(b, c)| b + c).collect())
+}
+
+/// The base parameters at θ as absolute values.
+fn absolute_base(cfg: &DiagnoseConfig, theta: &[f64]) -> Result<BTreeMap<String, f64>> {
+    let mut base = BTreeMap::new();
+    for (p, d) in cfg.parameters.iter().zip(theta) {
+        base.insert(p.name.clone(), base_get(&cfg.lab.model, &p.name)? + d);
+    }
+    Ok(base)
 }
 
 /// The extra parameter at θ (none for `none`).

@@ -109,7 +109,30 @@ pub struct DiagnoseConfig {
     /// The user's own range and reference of an effect for the declared model (effect name
     /// to [`EffectRange`]), in place of the library's carried ones.
     pub effect_ranges: BTreeMap<String, EffectRange>,
+    /// Realisations averaged per model in the re-simulated errors before and after (1 to 64;
+    /// not given: `lab.model_replicates`). The verdict "the error falls" compares two such
+    /// errors, so on small noisy piles it needs more realisations than a fit's step.
+    pub verify_replicates: Option<u32>,
+    /// What the residuals are normalised by: the lab scatter of each observable (`lab`), or the
+    /// larger of it and the data's own pooled replicate SD (`replicates`).
+    pub scatter: ResidualScatter,
 }
+
+/// The scatter each observable's residuals are normalised by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResidualScatter {
+    /// The library's lab scatter of the observable, combined with the row's uncertainty.
+    #[default]
+    Lab,
+    /// The larger of the lab scatter and the data's pooled replicate SD of the observable
+    /// (where it has at least [`MIN_REPLICATE_DOF`] degrees of freedom), combined with the
+    /// row's uncertainty: for piles smaller or noisier than the library's reference piles.
+    Replicates,
+}
+
+/// Degrees of freedom a pooled replicate SD needs before it is used or warned about.
+pub const MIN_REPLICATE_DOF: usize = 2;
 
 impl Default for DiagnoseConfig {
     fn default() -> Self {
@@ -133,6 +156,8 @@ impl Default for DiagnoseConfig {
             methods: BTreeMap::new(),
             next_test_experiments: vec![],
             effect_ranges: BTreeMap::new(),
+            verify_replicates: None,
+            scatter: ResidualScatter::Lab,
         }
     }
 }
@@ -172,6 +197,9 @@ impl DiagnoseConfig {
         crate::error::check_non_negative("bic_margin", self.bic_margin)?;
         let iterations = self.gauss_newton_iterations as f64;
         crate::error::check_range("gauss_newton_iterations", iterations, 1.0, 50.0, true, true)?;
+        if let Some(r) = self.verify_replicates {
+            crate::error::check_range("verify_replicates", r as f64, 1.0, 64.0, true, true)?;
+        }
         MeasuredData::default().with_methods(&self.methods)?;
         next_test::proposals(&self.lab, &self.next_test_experiments)?;
         self.candidate_effects().map(|_| ())
@@ -397,8 +425,18 @@ impl Simulator {
 
     /// The prediction of every observation of `data` under `model` (NaN where missing).
     pub fn predict_rows(&self, model: &LabModel, data: &MeasuredData) -> Vec<f64> {
+        self.predict_rows_averaged(model, data, self.lab.model_replicates)
+    }
+
+    /// [`Simulator::predict_rows`] averaged over `replicates` realisations of `model`.
+    pub fn predict_rows_averaged(
+        &self,
+        model: &LabModel,
+        data: &MeasuredData,
+        replicates: u32,
+    ) -> Vec<f64> {
         let runs = data.runs();
-        let out = self.predict(model, &runs);
+        let out = self.predict_mean(model, &runs, replicates);
         data.rows
             .iter()
             .map(|r| {
@@ -685,12 +723,21 @@ pub struct Diagnosis {
     pub warnings: Vec<String>,
 }
 
-/// The normalising SD of each observation: its uncertainty combined with the lab's scatter.
-pub fn sigmas(data: &MeasuredData) -> Result<Vec<f64>> {
+/// The normalising SD of each observation: its uncertainty combined with the lab's scatter
+/// (or, with [`ResidualScatter::Replicates`], with the larger of the lab's scatter and the
+/// data's pooled replicate SD).
+pub fn sigmas(data: &MeasuredData, scatter: ResidualScatter) -> Result<Vec<f64>> {
+    let pooled = replicate_scatter(data);
     data.rows
         .iter()
         .map(|r| {
             let s = observable(&r.observable)?.model_scatter;
+            let s = match (scatter, pooled.get(&r.observable)) {
+                (ResidualScatter::Replicates, Some(&(sd, dof))) if dof >= MIN_REPLICATE_DOF => {
+                    s.max(sd)
+                }
+                _ => s,
+            };
             let u = r.uncertainty.unwrap_or(0.0);
             Ok((u * u + s * s).sqrt())
         })
@@ -715,12 +762,13 @@ pub fn replicate_warnings(data: &MeasuredData) -> Result<Vec<String>> {
             .filter_map(|r| r.uncertainty)
             .fold(0.0, f64::max);
         let assumed = (spec.model_scatter.powi(2) + u * u).sqrt();
-        if dof >= 2 && sd > REPLICATE_SCATTER_WARNING * assumed {
+        if dof >= MIN_REPLICATE_DOF && sd > REPLICATE_SCATTER_WARNING * assumed {
             out.push(format!(
                 "the data's replicates of `{name}` scatter by {sd:.4} {unit} (pooled SD, {dof} \
                  degrees of freedom), {:.1} times the {assumed:.4} {unit} the residuals are \
                  normalised by (lab scatter and uncertainty): shifts of that size between \
-                 candidates are replicate noise, not evidence",
+                 candidates are replicate noise, not evidence (`scatter = \"replicates\"` \
+                 normalises by it)",
                 sd / assumed,
                 unit = spec.unit
             ));
@@ -858,7 +906,7 @@ pub fn identifiability(
         rows,
     };
     let sens = sensitivities(cfg, sim, &data)?;
-    let scatter = sigmas(&data)?;
+    let scatter = sigmas(&data, cfg.scatter)?;
     let over = |col: &[f64], scale: f64| -> Vec<f64> {
         col.iter()
             .zip(&scatter)
@@ -917,7 +965,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     let data = &data.with_methods(&cfg.methods)?;
     enough_observations(data.rows.len(), cfg.parameters.len())?;
     let sens = sensitivities(cfg, sim, data)?;
-    let sigma = sigmas(data)?;
+    let sigma = sigmas(data, cfg.scatter)?;
     let n_all = data.rows.len();
     let usable: Vec<usize> = (0..n_all)
         .filter(|&i| {
@@ -928,7 +976,9 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
         .collect();
     enough_observations(usable.len(), cfg.parameters.len())?;
     let (library, mut warnings) = cfg.candidate_effects()?;
-    warnings.extend(replicate_warnings(data)?);
+    if cfg.scatter == ResidualScatter::Lab {
+        warnings.extend(replicate_warnings(data)?);
+    }
     let (first, first_fits) = score_candidates(cfg, &sens, &sigma, data, &usable, &library)?;
     let stuck = stuck_rows(&first_fits, cfg.unexplained_error);
     let not_explained: Vec<NotExplained> = stuck
@@ -970,6 +1020,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     }
     let chosen = choose(&candidates, cfg.bic_margin);
     let m0 = &cfg.lab.model;
+    let verify_replicates = cfg.verify_replicates.unwrap_or(cfg.lab.model_replicates);
     let linear = |s: &fit::Solution| -> Vec<f64> {
         let mut r = vec![f64::NAN; n_all];
         for (j, &i) in usable.iter().enumerate() {
@@ -979,7 +1030,7 @@ pub fn diagnose(cfg: &DiagnoseConfig, sim: &Simulator, data: &MeasuredData) -> R
     };
     let residuals_of = |k: usize| -> Result<Vec<f64>> {
         match cfg.verify {
-            true => candidate_residuals(sim, m0, &candidates[k], data, &sigma),
+            true => candidate_residuals(sim, m0, &candidates[k], data, &sigma, verify_replicates),
             false => Ok(linear(&fits[k])),
         }
     };
@@ -1406,8 +1457,9 @@ fn candidate_residuals(
     c: &Candidate,
     data: &MeasuredData,
     sigma: &[f64],
+    replicates: u32,
 ) -> Result<Vec<f64>> {
-    let f = sim.predict_rows(&model_of(m0, c)?, data);
+    let f = sim.predict_rows_averaged(&model_of(m0, c)?, data, replicates);
     Ok(data
         .rows
         .iter()
@@ -1691,7 +1743,7 @@ mod tests {
     }
 
     #[test]
-    fn replicates_that_scatter_beyond_the_lab_scatter_draw_a_warning() {
+    fn replicates_that_scatter_beyond_the_lab_scatter_draw_a_warning_or_normalise() {
         let row = |lift: &str, replicate: u32, value: f64| Observation {
             experiment: "repose".into(),
             conditions: [("lift_speed_m_s".to_string(), lift.to_string())].into(),
@@ -1716,6 +1768,17 @@ mod tests {
         let w = replicate_warnings(&data(4.0)).unwrap();
         assert!(w.len() == 1 && w[0].contains("`angle_of_repose`"), "{w:?}");
         assert!(replicate_warnings(&data(1.0)).unwrap().is_empty());
+        // normalised by the replicates where they scatter more than the lab, else the lab
+        let lab = observable("angle_of_repose").unwrap().model_scatter;
+        let wide = sigmas(&data(4.0), ResidualScatter::Replicates).unwrap();
+        assert!(
+            wide.iter().all(|s| (s - 32f64.sqrt()).abs() < 1e-9),
+            "{wide:?}"
+        );
+        let narrow = sigmas(&data(0.1), ResidualScatter::Replicates).unwrap();
+        assert!(narrow.iter().all(|s| *s == lab), "{narrow:?}");
+        let carried = sigmas(&data(4.0), ResidualScatter::Lab).unwrap();
+        assert!(carried.iter().all(|s| *s == lab), "{carried:?}");
     }
 
     #[test]
@@ -1768,6 +1831,18 @@ mod tests {
         assert!(
             e.contains("lab.model_replicates") && e.contains("[1, 64]"),
             "{e}"
+        );
+        let cfg = DiagnoseConfig::from_toml("verify_replicates = 65\n").map(|_| ());
+        let e = cfg.unwrap_err().to_string();
+        assert!(
+            e.contains("verify_replicates") && e.contains("[1, 64]"),
+            "{e}"
+        );
+        let cfg = DiagnoseConfig::from_toml("verify_replicates = 8\nscatter = \"replicates\"\n");
+        let cfg = cfg.unwrap();
+        assert_eq!(
+            (cfg.verify_replicates, cfg.scatter),
+            (Some(8), ResidualScatter::Replicates)
         );
     }
 
