@@ -201,7 +201,7 @@ fn main() -> anyhow::Result<()> {
         fill_s,
         settle_steps,
         settle_s,
-        stages_ns_per_touching_pair: a.profile.then(|| stage_costs(&times)),
+        stages_ns_per_touching_pair: a.profile.then(|| times.ns_per_touching_pair()),
     };
     if a.json {
         println!("{}", serde_json::to_string(&r)?);
@@ -245,14 +245,6 @@ fn print_text(r: &Report) {
     for (name, ns) in r.stages_ns_per_touching_pair.iter().flatten() {
         println!("  {name:<18} {ns:8.1} ns per touching pair and step");
     }
-}
-
-/// Each stage's time per touching pair and step (ns).
-fn stage_costs(t: &PhaseTimes) -> Vec<(&'static str, f64)> {
-    let per = 1e9 / (t.touching.max(1) as f64);
-    let mut out: Vec<_> = t.phases().iter().map(|(n, s)| (*n, s * per)).collect();
-    out.push(("step", t.total() * per));
-    out
 }
 
 /// Peak resident memory of this process (VmHWM of /proc/self/status), where Linux gives it.

@@ -198,10 +198,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// ns per touching pair and step of each stage, and of the whole step (last).
 fn per_pair(t: &PhaseTimes) -> Vec<f64> {
-    let pairs = t.touching.max(1) as f64;
-    let mut v: Vec<f64> = t.phases().iter().map(|(_, s)| s * 1e9 / pairs).collect();
-    v.push(t.total() * 1e9 / pairs);
-    v
+    t.ns_per_touching_pair().iter().map(|p| p.1).collect()
 }
 
 /// Print the bandwidth, then the stage table of `rounds` rounds of `steps / 5` steps on 1 and
@@ -229,8 +226,11 @@ pub fn report(w: &mut Simulation, steps: usize, rounds: usize) {
     let touching = profiled(w, 1, 1).touching as f64;
     let mut bytes = bytes_per_step(w.world()).to_vec();
     bytes.push(bytes.iter().sum());
-    let mut names: Vec<&str> = PhaseTimes::default().phases().iter().map(|p| p.0).collect();
-    names.push("step");
+    let names: Vec<&str> = PhaseTimes::default()
+        .ns_per_touching_pair()
+        .iter()
+        .map(|p| p.0)
+        .collect();
     println!(
         "stages, ns per touching pair and step ({touching} touching pairs; medians of {rounds} rounds of {n} steps, 1 and 2 threads alternated); B/pair: bytes moved at least per touching pair; GB/s achieved, as % of the DRAM triad and of the in-L2 triad:"
     );

@@ -47,6 +47,19 @@ impl PhaseTimes {
     pub fn total(&self) -> f64 {
         self.phases().iter().map(|(_, t)| t).sum()
     }
+
+    /// Each stage's time per touching pair and step (ns), in step order, then the whole
+    /// step's (`"step"`).
+    pub fn ns_per_touching_pair(&self) -> Vec<(&'static str, f64)> {
+        let pairs = self.touching.max(1) as f64;
+        let mut v: Vec<_> = self
+            .phases()
+            .iter()
+            .map(|&(n, s)| (n, s * 1e9 / pairs))
+            .collect();
+        v.push(("step", self.total() * 1e9 / pairs));
+        v
+    }
 }
 
 /// A stage of the step, as the timer sees it.

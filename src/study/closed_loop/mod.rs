@@ -727,15 +727,16 @@ pub struct Diagnosis {
 /// (or, with [`ResidualScatter::Replicates`], with the larger of the lab's scatter and the
 /// data's pooled replicate SD).
 pub fn sigmas(data: &MeasuredData, scatter: ResidualScatter) -> Result<Vec<f64>> {
-    let pooled = replicate_scatter(data);
+    let pooled = match scatter {
+        ResidualScatter::Replicates => replicate_scatter(data),
+        ResidualScatter::Lab => BTreeMap::new(),
+    };
     data.rows
         .iter()
         .map(|r| {
             let s = observable(&r.observable)?.model_scatter;
-            let s = match (scatter, pooled.get(&r.observable)) {
-                (ResidualScatter::Replicates, Some(&(sd, dof))) if dof >= MIN_REPLICATE_DOF => {
-                    s.max(sd)
-                }
+            let s = match pooled.get(&r.observable) {
+                Some(&(sd, dof)) if dof >= MIN_REPLICATE_DOF => s.max(sd),
                 _ => s,
             };
             let u = r.uncertainty.unwrap_or(0.0);
