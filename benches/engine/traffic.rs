@@ -138,7 +138,7 @@ fn bytes_per_step(w: &World) -> [f64; 8] {
     // seed blocks: the header, two packed bodies (a cache line each for a block passed over),
     // each tested pair (read, and written when touching) with two centres and radii, the total
     let seeds = block_bytes(
-        &w.contacts.seed_blocks,
+        &w.contacts.seed_blocks.slots,
         blk + total,
         [2.0 * SNAP, 2.0 * LINE],
         pair + 2.0 * (V + 8.0),
@@ -148,7 +148,7 @@ fn bytes_per_step(w: &World) -> [f64; 8] {
     let wpair = size_of::<WallPair>() as f64;
     // wall blocks: as seed blocks, with one packed body and one sphere per tested pair
     let wall_forces = block_bytes(
-        &w.contacts.wall_blocks,
+        &w.contacts.wall_blocks.slots,
         wblk + total,
         [SNAP, LINE],
         wpair + V + 8.0,
@@ -158,7 +158,7 @@ fn bytes_per_step(w: &World) -> [f64; 8] {
     // force, torque, rolling, budget, read and write vel and ang_mom, read rot, inertia, mass,
     // flags, write omega
     let entries =
-        (w.contacts.seed_incidence.entries.len() + w.contacts.wall_incidence.entries.len()) as f64;
+        (w.contacts.seed_blocks.incidence.len() + w.contacts.wall_blocks.incidence.len()) as f64;
     let gather = entries * (4.0 + total)
         + bodies * (8.0 + 3.0 * V + 8.0 + 4.0 * V + M + V + 10.0 + V)
         + w.contacts.wall_blocks.len() as f64 * total;

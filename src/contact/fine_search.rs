@@ -2,7 +2,7 @@
 //! rebuild, found per candidate body pair by traversing the two clumps' sphere trees together.
 //!
 //! The lists carry the contact history (tangential displacement, rolling spring), which
-//! survives rebuilds: both lists are kept sorted by key and merged.
+//! survives rebuilds: a rebuilt block takes over the history of its old pairs.
 
 use nalgebra::Matrix3;
 
@@ -44,6 +44,8 @@ pub trait Listed: Copy {
     type Id: Ord + Copy;
     /// Where the block was built, to bound the motion since (`PairBlock::since`).
     type Since: Copy + std::fmt::Debug + PartialEq + Default;
+    /// Whether a block's key is two bodies (seed pairs), or a wall and a body.
+    const TWO_BODIES: bool;
     /// The pair's identity.
     fn id(&self) -> Self::Id;
     /// Its surface gap at the build (m).
@@ -56,10 +58,11 @@ pub trait Listed: Copy {
 
 /// `Listed` for a pair type with `gap` and `history` fields, identified by `id`.
 macro_rules! listed {
-    ($pair:ty, $id:ty, $since:ty, |$p:ident| $identity:expr) => {
+    ($pair:ty, $id:ty, $since:ty, $two:expr, |$p:ident| $identity:expr) => {
         impl Listed for $pair {
             type Id = $id;
             type Since = $since;
+            const TWO_BODIES: bool = $two;
             fn id(&self) -> $id {
                 let $p = self;
                 $identity
@@ -77,8 +80,8 @@ macro_rules! listed {
     };
 }
 
-listed!(SpherePair, (u32, u32), BuiltPose, |p| (p.sa, p.sb));
-listed!(WallPair, u32, (), |p| p.sphere);
+listed!(SpherePair, (u32, u32), BuiltPose, true, |p| (p.sa, p.sb));
+listed!(WallPair, u32, (), false, |p| p.sphere);
 
 /// A body pair's relative pose at its block's build: b's frame -> a's frame, and b's centre in
 /// a's frame.
@@ -229,6 +232,20 @@ impl<T: Listed> PairBlock<T> {
         }
     }
 
+    /// What a vacant slot of a block set holds: no pairs, no total.
+    pub fn vacant() -> Self {
+        PairBlock {
+            key: (0, 0),
+            coeff: 0,
+            tested: 0,
+            pairs: Vec::new(),
+            since: T::Since::default(),
+            paths: 0.0,
+            nearest: f32::INFINITY,
+            total: BlockTotal::default(),
+        }
+    }
+
     /// Sort the pairs again after their gaps were re-measured at `since`, the bodies' paths then
     /// summing to `paths` (history moves with the pairs).
     pub fn resort(&mut self, since: T::Since, paths: f64) {
@@ -317,67 +334,6 @@ pub struct BlockTotal {
     pub budget_b: f64,
     /// Touching pairs.
     pub contacts: u32,
-}
-
-/// For every body, the blocks it takes part in (ascending block index), CSR-encoded; entry
-/// `2 k + side` is block k with the body as a (side 0) or b (side 1).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Incidence {
-    /// Start of each body's entries; length bodies + 1.
-    pub starts: Vec<u32>,
-    /// The entries.
-    pub entries: Vec<u32>,
-}
-
-impl Incidence {
-    /// The incidence of `n` bodies in blocks keyed (a, b) (`both`) or (wall, body) (not `both`).
-    pub fn of<T: Listed>(blocks: &[PairBlock<T>], n: usize, both: bool) -> Self {
-        let mut starts = vec![0u32; n + 1];
-        // (body, side): a seed block has both bodies, a wall block only its seed (side 0)
-        let sides = |b: &PairBlock<T>| {
-            let first = if both { b.key.0 } else { b.key.1 };
-            std::iter::once((first, 0u32)).chain(both.then_some((b.key.1, 1)))
-        };
-        for b in blocks {
-            for (body, _) in sides(b) {
-                starts[body as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            starts[i + 1] += starts[i];
-        }
-        let mut fill = starts.clone();
-        let mut entries = vec![0u32; starts[n] as usize];
-        for (k, b) in blocks.iter().enumerate() {
-            for (body, side) in sides(b) {
-                entries[fill[body as usize] as usize] = 2 * k as u32 + side;
-                fill[body as usize] += 1;
-            }
-        }
-        Incidence { starts, entries }
-    }
-
-    /// The entries of body `i`.
-    pub fn of_body(&self, i: usize) -> &[u32] {
-        &self.entries[self.starts[i] as usize..self.starts[i + 1] as usize]
-    }
-}
-
-/// Merge two lists sorted by `key` (keys distinct) into one sorted list.
-pub fn merge_by_key<T, K: Ord>(a: Vec<T>, b: Vec<T>, key: impl Fn(&T) -> K) -> Vec<T> {
-    let mut out = Vec::with_capacity(a.len() + b.len());
-    let mut a = a.into_iter().peekable();
-    let mut b = b.into_iter().peekable();
-    loop {
-        let take_a = match (a.peek(), b.peek()) {
-            (Some(x), Some(y)) => key(x) <= key(y),
-            (Some(_), None) => true,
-            (None, Some(_)) => false,
-            (None, None) => break,
-        };
-        out.extend(if take_a { a.next() } else { b.next() });
-    }
-    out
 }
 
 /// One body's pose and clump geometry, as the pair search sees it.

@@ -17,7 +17,7 @@ const BLOCKS_PER_TASK: usize = 16;
 const PREFETCH_AHEAD: usize = 2;
 
 /// What a run of blocks adds to a step's statistics, and its first contact deeper than allowed.
-/// Reduced in block order, so the same on any number of threads.
+/// Reduced in slot order, so the same on any number of threads.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Summary {
     pub(super) contacts: usize,
@@ -63,8 +63,8 @@ impl Summary {
 }
 
 /// Evaluate every block in parallel (`total = eval(block, summary)`), summarising them as they
-/// go. A total is written only when it changed: most blocks out of reach stay at zero, and a
-/// write would dirty their lines.
+/// go; vacant slots (no pairs) are passed over. A total is written only when it changed: most
+/// blocks out of reach stay at zero, and a write would dirty their lines.
 pub(super) fn each_block<T: Listed + Send>(
     blocks: &mut [PairBlock<T>],
     eval: impl Fn(&mut PairBlock<T>, &mut Summary) -> BlockTotal + Sync,
@@ -78,6 +78,9 @@ where
         .map(|chunk| {
             let mut s = Summary::default();
             each_prefetched(chunk, |blk| {
+                if blk.pairs.is_empty() {
+                    return;
+                }
                 let t = eval(blk, &mut s);
                 s.contacts += t.contacts as usize;
                 if blk.total != t {

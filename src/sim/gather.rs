@@ -1,4 +1,4 @@
-//! Gather: the block totals summed into each body (in block order) and into the walls, with the
+//! Gather: the block totals summed into each body (in key order) and into the walls, with the
 //! second half kick of the velocity-Verlet step.
 
 use crate::integrate;
@@ -7,18 +7,16 @@ use crate::Vec3;
 
 use super::kick_drift::BODIES_PER_TASK;
 
-/// Sum the block totals into the bodies (each body in block order, bodies in parallel) and the
+/// Sum the block totals into the bodies (each body in key order, bodies in parallel) and the
 /// walls; with `kick` = Some(h), give each moving body its half kick over h at once (forces
 /// and velocities are then read while in cache, in one parallel pass).
 pub(super) fn gather(world: &mut World, kick: Option<f64>) {
     use rayon::prelude::*;
     let g = world.gravity;
     let b = &mut world.bodies;
-    let (pairs, wall_pairs) = (&world.contacts.seed_blocks, &world.contacts.wall_blocks);
-    let (incidence, wall_incidence) = (
-        &world.contacts.seed_incidence,
-        &world.contacts.wall_incidence,
-    );
+    let (seed_set, wall_set) = (&world.contacts.seed_blocks, &world.contacts.wall_blocks);
+    let (pairs, wall_pairs) = (&seed_set.slots, &wall_set.slots);
+    let (incidence, wall_incidence) = (&seed_set.incidence, &wall_set.incidence);
     let (mass, rot, inertia, alive, asleep) = (&b.mass, &b.rot, &b.inertia, &b.alive, &b.asleep);
     let loads = (
         &mut b.force,
@@ -63,9 +61,14 @@ pub(super) fn gather(world: &mut World, kick: Option<f64>) {
     let walls = &mut world.walls;
     walls.force.iter_mut().for_each(|f| *f = Vec3::zeros());
     walls.torque.iter_mut().for_each(|t| *t = Vec3::zeros());
-    for blk in &world.contacts.wall_blocks {
-        let w = blk.key.0 as usize;
-        walls.force[w] -= blk.total.force;
-        walls.torque[w] += blk.total.torque_b;
+    // each wall sums its blocks in key order (seed by seed), as a list sorted by key would
+    let set = &world.contacts.wall_blocks;
+    for i in 0..set.incidence.bodies() {
+        for &e in set.incidence.of_body(i) {
+            let blk = &set.slots[(e >> 1) as usize];
+            let w = blk.key.0 as usize;
+            walls.force[w] -= blk.total.force;
+            walls.torque[w] += blk.total.torque_b;
+        }
     }
 }

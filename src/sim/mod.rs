@@ -92,7 +92,7 @@ fn stages(
 }
 
 /// Apply every listed contact: blocks are evaluated in parallel (each summing its own pairs in
-/// order), then each body gathers its blocks in block order, so the result does not depend on
+/// order), then each body gathers its blocks in key order, so the result does not depend on
 /// the number of threads.
 pub fn compute_forces(world: &mut World) -> Result<StepStats> {
     forces(world, None, &mut NoTimer)
@@ -123,11 +123,11 @@ fn forces(world: &mut World, kick: Option<f64>, timer: &mut impl Timer) -> Resul
         frac: world.options.max_overlap_fraction,
     };
     timer.lap(Stage::Snapshot);
-    let seeds = each_block(&mut world.contacts.seed_blocks, |blk, s| {
+    let seeds = each_block(&mut world.contacts.seed_blocks.slots, |blk, s| {
         seed_block(&ctx, blk, s)
     });
     timer.lap(Stage::SeedForces);
-    let walls = each_block(&mut world.contacts.wall_blocks, |blk, s| {
+    let walls = each_block(&mut world.contacts.wall_blocks.slots, |blk, s| {
         wall_block(&ctx, blk, s)
     });
     timer.lap(Stage::WallForces);

@@ -21,26 +21,23 @@ use nalgebra::{Translation3, UnitQuaternion};
 use rapier3d_f64::geometry::{BroadPhasePairEvent, ColliderHandle};
 
 use super::{pose, Bodies, Owner, RapierParts, SeedType, WallPose, World};
+use crate::contact::block_set::BlockSet;
 use crate::contact::fine_search::{
-    gap_down, merge_by_key, sphere_gap, sphere_pairs_within, BuiltPose, History, Incidence, Listed,
-    PairBlock, SpherePair, WallPair,
+    gap_down, sphere_gap, sphere_pairs_within, BuiltPose, History, Listed, PairBlock, SpherePair,
+    WallPair,
 };
 use crate::world::walls::WallShape;
 use crate::Vec3;
 
 /// The contact lists of a world: the sphere pairs within the skin, one block per candidate
-/// pair of seeds and one per candidate (wall, seed), sorted by key; which blocks each body takes
-/// part in; the validity record of every candidate; and the upkeep counters.
+/// pair of seeds and one per candidate (wall, seed), with the blocks each body takes part in;
+/// the validity record of every candidate; and the upkeep counters.
 #[derive(Clone, Debug, Default)]
 pub struct ContactLists {
-    /// Sphere pairs of touching-or-near seeds, one block per seed pair (sorted by key).
-    pub seed_blocks: Vec<PairBlock<SpherePair>>,
-    /// Sphere-wall pairs, one block per (wall, seed) (sorted by key).
-    pub wall_blocks: Vec<PairBlock<WallPair>>,
-    /// Which seed-seed blocks each body takes part in.
-    pub seed_incidence: Incidence,
-    /// Which wall blocks each body takes part in.
-    pub wall_incidence: Incidence,
+    /// Sphere pairs of touching-or-near seeds, one block per seed pair.
+    pub seed_blocks: BlockSet<SpherePair>,
+    /// Sphere-wall pairs, one block per (wall, seed).
+    pub wall_blocks: BlockSet<WallPair>,
     /// Validity records of the seed-pair blocks, one per candidate pair.
     pub(crate) seed_watch: Records,
     /// Validity records of the wall blocks, one per candidate pair.
@@ -58,10 +55,8 @@ pub struct ContactLists {
 impl ContactLists {
     /// Listed sphere pairs (seed-seed and seed-wall) the contact loop tests each step.
     pub fn listed_pairs(&self) -> usize {
-        self.seed_blocks
-            .iter()
-            .map(|b| b.pairs.len())
-            .sum::<usize>()
+        let seeds = self.seed_blocks.iter().map(|b| b.pairs.len());
+        seeds.sum::<usize>()
             + self
                 .wall_blocks
                 .iter()
@@ -308,19 +303,15 @@ impl World {
         let wall_moved: Vec<bool> = (0..self.walls.len())
             .map(|w| full || self.wall_displacement(w, &self.walls.reference[w]) > half)
             .collect();
-        let seeds = self.refresh_seed_blocks(stale, &seed_change);
-        let walls = self.refresh_wall_blocks(&wall_change, &wall_moved);
+        // every body, added ones too, needs its (possibly empty) incidence
+        self.contacts.seed_blocks.ensure_bodies(n);
+        self.contacts.wall_blocks.ensure_bodies(n);
+        self.refresh_seed_blocks(stale, &seed_change);
+        self.refresh_wall_blocks(&wall_change, &wall_moved);
         for (w, m) in wall_moved.iter().enumerate() {
             if *m {
                 self.walls.reference[w] = self.walls.pose[w];
             }
-        }
-        // also when bodies were added: every body needs its (possibly empty) entry range
-        if seeds || self.contacts.seed_incidence.starts.len() != n + 1 {
-            self.contacts.seed_incidence = Incidence::of(&self.contacts.seed_blocks, n, true);
-        }
-        if walls || self.contacts.wall_incidence.starts.len() != n + 1 {
-            self.contacts.wall_incidence = Incidence::of(&self.contacts.wall_blocks, n, false);
         }
         fresh.fill(false);
         self.rapier.fresh = fresh;
@@ -392,37 +383,30 @@ impl World {
     }
 
     /// Rebuild the `stale` seed blocks (`stale_seed_keys`); when the candidates changed, also
-    /// build those of new candidates and drop those of lost ones. Returns whether the block list
-    /// changed shape.
-    fn refresh_seed_blocks(&mut self, stale: Vec<Key>, change: &KeyChange) -> bool {
+    /// build those of new candidates and drop those of lost ones.
+    fn refresh_seed_blocks(&mut self, stale: Vec<Key>, change: &KeyChange) {
         let mut watch = take(&mut self.contacts.seed_watch);
         let mut blocks = take(&mut self.contacts.seed_blocks);
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
+        let n = refresh_blocks(&mut watch, &mut blocks, stale, change, 1, |k, old| {
             self.build_seed_block(k, old)
         });
         (self.contacts.seed_watch, self.contacts.seed_blocks) = (watch, blocks);
         self.contacts.blocks_built += n as u64;
-        shape
     }
 
     /// Rebuild wall blocks of seeds or walls that moved half a skin; when the candidates
-    /// changed, follow them. Returns whether the block list changed shape.
-    fn refresh_wall_blocks(&mut self, change: &KeyChange, wall_moved: &[bool]) -> bool {
-        let path = &self.bodies.path;
-        let stale: Vec<Key> = (self.contacts.wall_watch.hot.iter())
-            .filter(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
-            .map(|h| h.key)
-            .collect();
+    /// changed, follow them.
+    fn refresh_wall_blocks(&mut self, change: &KeyChange, wall_moved: &[bool]) {
+        let stale = stale_wall_keys(&self.contacts.wall_watch, &self.bodies.path, wall_moved);
         let (mut watch, mut blocks) = (
             take(&mut self.contacts.wall_watch),
             take(&mut self.contacts.wall_blocks),
         );
-        let (shape, n) = refresh_blocks(&mut watch, &mut blocks, stale, change, 16, |k, old| {
+        let n = refresh_blocks(&mut watch, &mut blocks, stale, change, 16, |k, old| {
             self.build_wall_block(k, old)
         });
         (self.contacts.wall_watch, self.contacts.wall_blocks) = (watch, blocks);
         self.contacts.blocks_built += n as u64;
-        shape
     }
 
     /// The block of seeds a < b (None when no sphere pair is within the skin) and its record.
@@ -684,6 +668,20 @@ fn stale_seed_keys(
         .collect()
 }
 
+/// The keys of the wall blocks of `watch` whose wall moved half a skin (`wall_moved`) or whose
+/// seed's path passed the record's limit, `RECORDS_PER_TASK` records a task (every seed is a
+/// candidate of every plane and cylinder wall, so the records are a few per seed).
+fn stale_wall_keys(watch: &Records, path: &[f64], wall_moved: &[bool]) -> Vec<Key> {
+    use rayon::prelude::*;
+    (watch.hot.par_chunks(RECORDS_PER_TASK))
+        .flat_map_iter(|hot| {
+            (hot.iter())
+                .filter(|h| wall_moved[h.key.0 as usize] || path[h.key.1 as usize] > h.limit)
+                .map(|h| h.key)
+        })
+        .collect()
+}
+
 /// The keys of the seed blocks among `hot` (with their poses `cold`) that may now miss a sphere
 /// pair within the skin (all of them when `full`). A plain loop: the cheap test reads 16 bytes
 /// of a record and two paths, and most records pass it.
@@ -721,18 +719,17 @@ fn seed_block_stale(bodies: &Bodies, types: &[SeedType], h: &mut Hot, w: &Pose, 
 }
 
 /// Bring one kind of blocks up to date: the blocks of the `stale` keys are rebuilt, lost keys
-/// dropped and added ones built (`change`). `build(key, old block)` searches one pair. A pair
-/// that has a block is rebuilt in its place (blocks in parallel, none moved); the others are
-/// built aside and merged in. Returns whether the list changed shape and how many blocks were
+/// dropped and added ones built (`change`). `build(key, old block)` searches one pair (pairs in
+/// parallel); the results are then put in place one by one. Returns how many blocks were
 /// built.
 fn refresh_blocks<T, F>(
     watch: &mut Records,
-    blocks: &mut Vec<PairBlock<T>>,
+    blocks: &mut BlockSet<T>,
     stale: Vec<Key>,
     change: &KeyChange,
     min_len: usize,
     build: F,
-) -> (bool, usize)
+) -> usize
 where
     T: Listed + Send + Sync,
     T::Since: Send + Sync,
@@ -744,118 +741,39 @@ where
         watch.apply(change);
         jobs.retain(|k| watch.contains(*k));
         jobs.extend_from_slice(&change.added);
-    }
-    if jobs.is_empty() && change.lost.is_empty() {
-        return (false, 0);
-    }
-    let mut here = vec![false; blocks.len()];
-    let mut aside = Vec::new();
-    for &k in &jobs {
-        match blocks.binary_search_by_key(&k, |b| b.key) {
-            Ok(p) => here[p] = true,
-            Err(_) => aside.push(k),
+        for &key in &change.lost {
+            blocks.remove(key);
         }
     }
-    // (record, whether the block is still non-empty) of each block rebuilt in place, in block
-    // order; the rebuilt blocks are shared out one by one (they may lie close together)
-    let mut rebuilt: Vec<&mut PairBlock<T>> = (blocks.iter_mut().zip(&here))
-        .filter(|(_, h)| **h)
-        .map(|(blk, _)| blk)
-        .collect();
-    let in_place: Vec<(Watch, bool)> = (rebuilt.par_iter_mut())
-        .map(|blk| {
-            let (w, new) = build(blk.key, Some(&**blk));
-            (w, new.map(|b| **blk = b).is_some())
+    if jobs.is_empty() {
+        return 0;
+    }
+    let set = &*blocks;
+    let built: Vec<(Watch, Option<PairBlock<T>>, bool)> = (jobs.par_iter().with_min_len(min_len))
+        .map(|&k| {
+            let old = set.get(k);
+            let (w, new) = build(k, old);
+            (w, new, old.is_some())
         })
         .collect();
-    drop(rebuilt);
-    let built_aside: Vec<_> = (aside.par_iter().with_min_len(min_len))
-        .map(|&k| build(k, None))
-        .collect();
-    let mut removed = change.lost.clone();
-    for (w, kept) in in_place {
+    for (w, new, had) in built {
         watch.set(w);
-        if !kept {
-            removed.push(w.key);
+        match (new, had) {
+            (Some(b), true) => blocks.replace(b),
+            (Some(b), false) => blocks.insert(b),
+            (None, true) => {
+                blocks.remove(w.key);
+            }
+            (None, false) => {}
         }
     }
-    let mut added = Vec::new();
-    for (w, blk) in built_aside {
-        watch.set(w);
-        added.extend(blk);
-    }
-    (reshape(blocks, added, removed), jobs.len())
+    blocks.reorder_if_disordered();
+    jobs.len()
 }
-
-/// Remove the blocks of the `removed` keys and merge in the `added` blocks (keys not present),
-/// in place: a shape change usually removes or adds a block or two, and a fresh list would
-/// move all 1,700 blocks of a few hundred bytes twice, on the main thread. Returns whether the
-/// list changed shape.
-fn reshape<T: Listed>(
-    blocks: &mut Vec<PairBlock<T>>,
-    mut added: Vec<PairBlock<T>>,
-    mut removed: Vec<Key>,
-) -> bool {
-    removed.sort_unstable();
-    let before = blocks.len();
-    if !removed.is_empty() {
-        blocks.retain(|b| removed.binary_search(&b.key).is_err());
-    }
-    if added.is_empty() {
-        return blocks.len() != before;
-    }
-    added.sort_unstable_by_key(|b| b.key);
-    if added.len() <= INSERTS_IN_PLACE {
-        for b in added {
-            let at = blocks.partition_point(|x| x.key < b.key);
-            blocks.insert(at, b);
-        }
-    } else {
-        *blocks = merge_by_key(std::mem::take(blocks), added, |b| b.key);
-    }
-    true
-}
-
-/// Up to this many new blocks are inserted one by one; more are merged in one pass.
-const INSERTS_IN_PLACE: usize = 4;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn blocks_of(keys: &[Key]) -> Vec<PairBlock<SpherePair>> {
-        let block = |&k: &Key| PairBlock::new(k, 0, Vec::new(), BuiltPose::default(), 0.0, None);
-        keys.iter().map(block).collect()
-    }
-
-    fn keys_of(blocks: &[PairBlock<SpherePair>]) -> Vec<Key> {
-        blocks.iter().map(|b| b.key).collect()
-    }
-
-    #[test]
-    fn reshape_keeps_blocks_sorted_by_inserting_few_and_merging_many() {
-        let start = [(0, 1), (0, 4), (2, 3), (5, 6)];
-        // two new blocks are inserted one by one; a lost key without a block is ignored
-        let mut blocks = blocks_of(&start);
-        let changed = reshape(
-            &mut blocks,
-            blocks_of(&[(3, 4), (0, 2)]),
-            vec![(2, 3), (7, 8)],
-        );
-        assert!(changed);
-        assert_eq!(keys_of(&blocks), [(0, 1), (0, 2), (0, 4), (3, 4), (5, 6)]);
-        // more than INSERTS_IN_PLACE are merged in one pass, to the same order
-        let many = [(0, 0), (0, 3), (1, 2), (4, 5), (6, 7), (8, 9)];
-        let mut blocks = blocks_of(&start);
-        assert!(reshape(&mut blocks, blocks_of(&many), Vec::new()));
-        let mut all: Vec<Key> = start.iter().chain(&many).copied().collect();
-        all.sort_unstable();
-        assert_eq!(keys_of(&blocks), all);
-        // nothing to add and nothing present to remove: no change of shape
-        let mut blocks = blocks_of(&start);
-        assert!(!reshape(&mut blocks, Vec::new(), vec![(9, 9)]));
-        assert_eq!(keys_of(&blocks), start);
-    }
 
     #[test]
     fn turn_chord_is_the_largest_displacement_of_a_unit_point() {

@@ -73,25 +73,16 @@ impl World {
                 wake(b, c);
             }
         }
-        // a wall's blocks are contiguous (sorted by key): its state is evaluated once per run
-        let mut wall: Option<(u32, bool)> = None;
+        let still: Vec<bool> = (0..self.walls.len())
+            .map(|w| WallState::of(&self.walls[w], &self.walls.pose[w], self.time).is_still())
+            .collect();
         for blk in self
             .contacts
             .wall_blocks
             .iter()
             .filter(|k| k.total.contacts > 0)
         {
-            let w = blk.key.0;
-            let still = match wall {
-                Some((k, still)) if k == w => still,
-                _ => {
-                    let (spec, pose) = (&self.walls[w as usize], &self.walls.pose[w as usize]);
-                    let still = WallState::of(spec, pose, self.time).is_still();
-                    wall = Some((w, still));
-                    still
-                }
-            };
-            if !still {
+            if !still[blk.key.0 as usize] {
                 wake(b, blk.key.1 as usize);
             }
         }
