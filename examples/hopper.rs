@@ -33,6 +33,12 @@ struct Args {
     /// Settling time on the closed gate (s) [default: the config's 0.3 s].
     #[arg(long)]
     settle_time: Option<f64>,
+    /// Start of the rate's window after the opening (s) [default: the config's 0.1 s].
+    #[arg(long)]
+    flow_start: Option<f64>,
+    /// Length of the rate's window (s) [default: the config's 0.2 s].
+    #[arg(long)]
+    flow_window: Option<f64>,
     /// Orifice diameter (mm) [default: six volume-equivalent seed diameters].
     #[arg(long)]
     orifice_mm: Option<f64>,
@@ -85,6 +91,10 @@ struct Report {
     touching_pairs_per_seed: f64,
     peak_memory_bytes: Option<u64>,
     peak_memory_bytes_per_sphere: Option<f64>,
+    /// Seed-seed and seed-wall pair blocks after the timed steps.
+    pair_blocks: [usize; 2],
+    /// Listed sphere pairs (seed-seed plus seed-wall) after the timed steps.
+    listed_pairs: usize,
     discharge_rate_kg_s: Option<f64>,
     discharge_halves_kg_s: Option<[f64; 2]>,
     discharge_steady: Option<bool>,
@@ -99,6 +109,14 @@ struct Report {
     settle_s: f64,
     /// With `--profile`: each stage's time per touching pair and step (ns), in step order.
     stages_ns_per_touching_pair: Option<Vec<(&'static str, f64)>>,
+    /// With `--profile`: the bytes each stage must at least move per touching pair and step
+    /// (`sim::traffic::bytes_per_step`, the bed after the timed steps).
+    stages_bytes_per_touching_pair: Option<Vec<(&'static str, f64)>>,
+    /// With `--profile`: the bandwidth those bytes achieve in each stage's time (GB/s).
+    stages_gb_s: Option<Vec<(&'static str, f64)>>,
+    /// With `--profile`: this machine's STREAM triad on the benchmark's threads (GB/s), the
+    /// DRAM bound to set the stages' bandwidth against (measured after the peak memory).
+    stream_triad_gb_s: Option<f64>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -120,6 +138,12 @@ fn main() -> anyhow::Result<()> {
     cfg.seed = a.seed;
     if let Some(t) = a.settle_time {
         cfg.settle_time = t;
+    }
+    if let Some(t) = a.flow_start {
+        cfg.flow_start = t;
+    }
+    if let Some(t) = a.flow_window {
+        cfg.flow_window = t;
     }
     if let Some(d) = a.orifice_mm {
         cfg.hopper.orifice_diameter = 1e-3 * d;
@@ -173,6 +197,10 @@ fn main() -> anyhow::Result<()> {
     let peak = peak_memory_bytes();
     let spheres = hopper.model.spheres.len();
     let n = steps.max(1) as f64;
+    let traffic = a
+        .profile
+        .then(|| stage_traffic(&times, hopper.sim.world(), threads));
+    let lists = &hopper.sim.world().contacts;
     let seeds_mean = seeds as f64 / n;
     let r = Report {
         seeds: a.seeds,
@@ -188,6 +216,8 @@ fn main() -> anyhow::Result<()> {
         touching_pairs_per_seed: pairs as f64 / n / seeds_mean.max(1.0),
         peak_memory_bytes: peak,
         peak_memory_bytes_per_sphere: peak.map(|p| p as f64 / (a.seeds * spheres) as f64),
+        pair_blocks: [lists.seed_blocks.len(), lists.wall_blocks.len()],
+        listed_pairs: lists.listed_pairs(),
         discharge_rate_kg_s: discharge.map(|d| d.rate_kg_s),
         discharge_halves_kg_s: discharge.map(|d| [d.first_half_kg_s, d.second_half_kg_s]),
         discharge_steady: discharge
@@ -202,6 +232,9 @@ fn main() -> anyhow::Result<()> {
         settle_steps,
         settle_s,
         stages_ns_per_touching_pair: a.profile.then(|| times.ns_per_touching_pair()),
+        stages_bytes_per_touching_pair: traffic.as_ref().map(|t| t.0.clone()),
+        stages_gb_s: traffic.as_ref().map(|t| t.1.clone()),
+        stream_triad_gb_s: traffic.as_ref().map(|t| t.2),
     };
     if a.json {
         println!("{}", serde_json::to_string(&r)?);
@@ -242,9 +275,42 @@ fn print_text(r: &Report) {
     if let Some(p) = r.peak_memory_bytes {
         println!("peak memory {:.1} MB", p as f64 / 1e6);
     }
-    for (name, ns) in r.stages_ns_per_touching_pair.iter().flatten() {
-        println!("  {name:<18} {ns:8.1} ns per touching pair and step");
+    let bytes = r.stages_bytes_per_touching_pair.clone().unwrap_or_default();
+    let gb_s = r.stages_gb_s.clone().unwrap_or_default();
+    for (k, (name, ns)) in r.stages_ns_per_touching_pair.iter().flatten().enumerate() {
+        print!("  {name:<18} {ns:8.1} ns per touching pair and step");
+        match (bytes.get(k), gb_s.get(k), r.stream_triad_gb_s) {
+            (Some((_, b)), Some((_, g)), Some(t)) => println!(
+                ", {b:6.0} bytes: {g:5.2} GB/s ({:.0} % of the {t:.2} GB/s triad)",
+                100.0 * g / t
+            ),
+            _ => println!(),
+        }
     }
+}
+
+/// Per stage: the bytes it must at least move per touching pair and step in `world`, and the
+/// bandwidth that achieves in its time (GB/s); then the STREAM triad on `threads` threads.
+type StageTraffic = (Vec<(&'static str, f64)>, Vec<(&'static str, f64)>, f64);
+
+/// The stages' memory traffic against the machine's bandwidth (`StageTraffic`).
+fn stage_traffic(
+    times: &PhaseTimes,
+    world: &clumpdem::world::World,
+    threads: usize,
+) -> StageTraffic {
+    let pairs = times.touching.max(1) as f64 / times.steps.max(1) as f64;
+    let bytes = clumpdem::sim::traffic::bytes_per_step(world);
+    let ns = times.ns_per_touching_pair();
+    let mut per_pair: Vec<(&'static str, f64)> = (ns.iter().zip(bytes))
+        .map(|(&(name, _), b)| (name, b / pairs))
+        .collect();
+    per_pair.push(("step", bytes.iter().sum::<f64>() / pairs));
+    let gb_s = (per_pair.iter().zip(&ns))
+        .map(|(&(name, b), &(_, t))| (name, if t > 0.0 { b / t } else { 0.0 }))
+        .collect();
+    let (_, triad) = clumpdem::sim::traffic::stream(threads);
+    (per_pair, gb_s, triad)
 }
 
 /// Peak resident memory of this process (VmHWM of /proc/self/status), where Linux gives it.

@@ -809,59 +809,53 @@ impl Simulation {
     pub fn contacts(&self) -> impl Iterator<Item = Contact> + '_ {
         let w = &self.world;
         let b = &w.bodies;
-        let seeds = w
-            .contacts
-            .seed_blocks
-            .in_key_order()
-            .into_iter()
-            .flat_map(move |blk| {
-                let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
-                let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
-                blk.pairs.iter().filter_map(move |p| {
-                    let (ra, rb) = (
-                        w.seed_types.sphere_radii[p.sa as usize],
-                        w.seed_types.sphere_radii[p.sb as usize],
-                    );
-                    let xa = b.pos[a] + b.rot[a] * w.seed_types.sphere_centers[p.sa as usize];
-                    let xb = b.pos[c] + b.rot[c] * w.seed_types.sphere_centers[p.sb as usize];
-                    let d = xa - xb;
-                    let dist = d.norm();
-                    let overlap = ra + rb - dist;
-                    (overlap > 0.0 && dist > 0.0).then(|| {
-                        let n = d / dist;
-                        Contact {
-                            seed: BodyId(a as u32),
-                            partner: Partner::Seed(BodyId(c as u32)),
-                            point: xa - n * (ra - 0.5 * overlap),
-                            normal: n,
-                            overlap,
-                            normal_force: hertz_normal_force(youngs, reduced(ra, rb), overlap),
-                        }
-                    })
+        let (seed_blocks, wall_blocks) = (
+            w.contacts.seed_blocks.in_key_order(),
+            w.contacts.wall_blocks.in_key_order(),
+        );
+        let seeds = seed_blocks.into_iter().flat_map(move |blk| {
+            let (a, c) = (blk.key.0 as usize, blk.key.1 as usize);
+            let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
+            blk.pairs.iter().filter_map(move |p| {
+                let (ra, rb) = (
+                    w.seed_types.sphere_radii[p.sa as usize],
+                    w.seed_types.sphere_radii[p.sb as usize],
+                );
+                let xa = b.pos[a] + b.rot[a] * w.seed_types.sphere_centers[p.sa as usize];
+                let xb = b.pos[c] + b.rot[c] * w.seed_types.sphere_centers[p.sb as usize];
+                let d = xa - xb;
+                let dist = d.norm();
+                let overlap = ra + rb - dist;
+                (overlap > 0.0 && dist > 0.0).then(|| {
+                    let n = d / dist;
+                    Contact {
+                        seed: BodyId(a as u32),
+                        partner: Partner::Seed(BodyId(c as u32)),
+                        point: xa - n * (ra - 0.5 * overlap),
+                        normal: n,
+                        overlap,
+                        normal_force: hertz_normal_force(youngs, reduced(ra, rb), overlap),
+                    }
                 })
-            });
-        let walls = w
-            .contacts
-            .wall_blocks
-            .in_key_order()
-            .into_iter()
-            .flat_map(move |blk| {
-                let (wi, i) = (blk.key.0 as usize, blk.key.1 as usize);
-                let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
-                blk.pairs.iter().filter_map(move |p| {
-                    let r = w.seed_types.sphere_radii[p.sphere as usize];
-                    let x = b.pos[i] + b.rot[i] * w.seed_types.sphere_centers[p.sphere as usize];
-                    let hit = w.walls[wi].hit(&w.walls.poses()[wi], &x, r, 0.0)?;
-                    (hit.gap < 0.0).then(|| Contact {
-                        seed: BodyId(i as u32),
-                        partner: Partner::Part(PartId(wi)),
-                        point: hit.point,
-                        normal: hit.normal,
-                        overlap: -hit.gap,
-                        normal_force: hertz_normal_force(youngs, r, -hit.gap),
-                    })
+            })
+        });
+        let walls = wall_blocks.into_iter().flat_map(move |blk| {
+            let (wi, i) = (blk.key.0 as usize, blk.key.1 as usize);
+            let youngs = w.materials.coeffs[blk.coeff as usize].youngs_eff;
+            blk.pairs.iter().filter_map(move |p| {
+                let r = w.seed_types.sphere_radii[p.sphere as usize];
+                let x = b.pos[i] + b.rot[i] * w.seed_types.sphere_centers[p.sphere as usize];
+                let hit = w.walls[wi].hit(&w.walls.poses()[wi], &x, r, 0.0)?;
+                (hit.gap < 0.0).then(|| Contact {
+                    seed: BodyId(i as u32),
+                    partner: Partner::Part(PartId(wi)),
+                    point: hit.point,
+                    normal: hit.normal,
+                    overlap: -hit.gap,
+                    normal_force: hertz_normal_force(youngs, r, -hit.gap),
                 })
-            });
+            })
+        });
         seeds.chain(walls)
     }
 

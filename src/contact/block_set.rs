@@ -122,23 +122,40 @@ impl<T: Listed> BlockSet<T> {
     }
 
     /// Store the blocks in key order again, without vacant slots, when enough came or went
-    /// since the last time (`DISORDER`). Each block is moved once.
+    /// since the last time (`DISORDER`). In place: each block is moved to its place once (a
+    /// permutation, cycle by cycle), and no second list of blocks is ever allocated.
     pub fn reorder_if_disordered(&mut self) {
         if (self.changes as f64) <= DISORDER * self.slots.len() as f64 {
             return;
         }
         let mut order: Vec<(BlockKey, u32)> = self.slot_of.iter().map(|(&k, &s)| (k, s)).collect();
         order.sort_unstable();
-        let mut slots = std::mem::take(&mut self.slots);
-        let bodies = self.incidence.bodies();
-        *self = BlockSet::default();
-        self.ensure_bodies(bodies);
-        self.slots.reserve(order.len());
-        for (_, s) in order {
-            self.insert(std::mem::replace(
-                &mut slots[s as usize],
-                PairBlock::vacant(),
-            ));
+        // the place of every slot: the blocks in key order, then the vacant slots
+        let mut place = vec![u32::MAX; self.slots.len()];
+        for (k, &(_, s)) in order.iter().enumerate() {
+            place[s as usize] = k as u32;
+        }
+        let mut next = order.len() as u32;
+        for p in place.iter_mut().filter(|p| **p == u32::MAX) {
+            *p = next;
+            next += 1;
+        }
+        for i in 0..self.slots.len() {
+            while place[i] as usize != i {
+                let j = place[i] as usize;
+                self.slots.swap(i, j);
+                place.swap(i, j);
+            }
+        }
+        self.slots.truncate(order.len());
+        self.vacant.clear();
+        self.slot_of.clear();
+        self.incidence.clear();
+        for (k, &(key, _)) in order.iter().enumerate() {
+            self.slot_of.insert(key, k as u32);
+            for (body, partner, side) in sides::<T>(key) {
+                self.incidence.add(body, partner, 2 * k as u32 + side);
+            }
         }
         self.changes = 0;
     }
@@ -207,6 +224,11 @@ impl Incidence {
             self.entries.resize(n * self.stride, 0);
             self.partners.resize(n * self.stride, 0);
         }
+    }
+
+    /// Remove every entry (the places stay).
+    fn clear(&mut self) {
+        self.counts.fill(0);
     }
 
     /// Add `entry` (partner `partner`) to body `body`, in partner order.

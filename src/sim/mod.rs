@@ -7,7 +7,7 @@
 //! (`World::update_lists`: broad search in `contact::tree`, lists in `world::contact_lists`),
 //! `contact_loop` (the parallel loop over pair blocks) with `seed_seed_force` and
 //! `seed_wall_force`, `gather` (the totals into the bodies, second half kick) and
-//! `blowup` (the checks that stop a run).
+//! `blowup` (the checks that stop a run). `traffic` models the bytes each stage moves.
 
 mod blowup;
 mod contact_loop;
@@ -16,6 +16,7 @@ mod kick_drift;
 mod profile;
 mod seed_seed_force;
 mod seed_wall_force;
+pub mod traffic;
 
 use crate::error::Result;
 use crate::world::factory::Factory;
