@@ -299,13 +299,12 @@ fn stage_traffic(
     world: &clumpdem::world::World,
     threads: usize,
 ) -> StageTraffic {
-    let pairs = times.touching.max(1) as f64 / times.steps.max(1) as f64;
-    let bytes = clumpdem::sim::traffic::bytes_per_step(world);
+    let pairs = times.touching as f64 / times.steps.max(1) as f64;
+    let bytes = clumpdem::sim::traffic::bytes_per_touching_pair(world, pairs);
     let ns = times.ns_per_touching_pair();
-    let mut per_pair: Vec<(&'static str, f64)> = (ns.iter().zip(bytes))
-        .map(|(&(name, _), b)| (name, b / pairs))
+    let per_pair: Vec<(&'static str, f64)> = (ns.iter().zip(bytes))
+        .map(|(&(name, _), b)| (name, b))
         .collect();
-    per_pair.push(("step", bytes.iter().sum::<f64>() / pairs));
     let gb_s = (per_pair.iter().zip(&ns))
         .map(|(&(name, b), &(_, t))| (name, if t > 0.0 { b / t } else { 0.0 }))
         .collect();

@@ -4,7 +4,7 @@
 //! traffic it must move at least and the bandwidth that traffic achieves.
 
 use clumpdem::api::{PhaseTimes, Simulation};
-use clumpdem::sim::traffic::{bytes_per_step, cached_triad, stream};
+use clumpdem::sim::traffic::{bytes_per_touching_pair, cached_triad, stream};
 
 /// `steps` steps of `w` profiled on a pool of `threads`.
 fn profiled(w: &mut Simulation, threads: usize, steps: usize) -> PhaseTimes {
@@ -54,8 +54,7 @@ pub fn report(w: &mut Simulation, steps: usize, rounds: usize) {
     }
     let med = |k: usize, i: usize| median(runs[k].iter().map(|r| r[i]).collect());
     let touching = profiled(w, 1, 1).touching as f64;
-    let mut bytes = bytes_per_step(w.world()).to_vec();
-    bytes.push(bytes.iter().sum());
+    let bytes = bytes_per_touching_pair(w.world(), touching);
     let names: Vec<&str> = PhaseTimes::default()
         .ns_per_touching_pair()
         .iter()
@@ -80,7 +79,7 @@ pub fn report(w: &mut Simulation, steps: usize, rounds: usize) {
     );
     for (i, name) in names.iter().enumerate() {
         let (one, two) = (med(0, i), med(1, i));
-        let b = bytes[i] / touching.max(1.0);
+        let b = bytes[i];
         let gbs = |ns: f64| if ns > 0.0 { b / ns } else { 0.0 };
         println!(
             "  {name:<17} {one:>8.1} {two:>8.1} {:>5.2}x {b:>7.0} | {:>7.2} {:>5.1}% {:>5.1}% | {:>7.2} {:>5.1}% {:>5.1}%",

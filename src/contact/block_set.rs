@@ -65,7 +65,7 @@ impl<T: Listed> BlockSet<T> {
 
     /// The blocks, in slot order.
     pub fn iter(&self) -> impl Iterator<Item = &PairBlock<T>> + '_ {
-        self.slots.iter().filter(|b| !b.pairs.is_empty())
+        self.slots.iter().filter(|b| !b.is_vacant())
     }
 
     /// The blocks in key order.
@@ -82,7 +82,7 @@ impl<T: Listed> BlockSet<T> {
 
     /// Add a block whose key has none (it must have pairs).
     pub fn insert(&mut self, block: PairBlock<T>) {
-        debug_assert!(!block.pairs.is_empty() && !self.slot_of.contains_key(&block.key));
+        debug_assert!(!block.is_vacant() && !self.slot_of.contains_key(&block.key));
         let key = block.key;
         let slot = match self.vacant.pop() {
             Some(s) => {

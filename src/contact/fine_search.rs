@@ -246,6 +246,12 @@ impl<T: Listed> PairBlock<T> {
         }
     }
 
+    /// Whether this is a vacant slot's block (`vacant`): a built block always has pairs.
+    #[inline]
+    pub fn is_vacant(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
     /// Sort the pairs again after their gaps were re-measured at `since`, the bodies' paths then
     /// summing to `paths` (history moves with the pairs).
     pub fn resort(&mut self, since: T::Since, paths: f64) {

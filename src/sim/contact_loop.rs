@@ -78,7 +78,7 @@ where
         .map(|chunk| {
             let mut s = Summary::default();
             each_prefetched(chunk, |blk| {
-                if blk.pairs.is_empty() {
+                if blk.is_vacant() {
                     return;
                 }
                 let t = eval(blk, &mut s);

@@ -175,3 +175,13 @@ pub fn bytes_per_step(w: &World) -> [f64; 8] {
         checks,
     ]
 }
+
+/// The bytes each stage must at least move per touching pair and step, `touching` pairs a step
+/// (`bytes_per_step` over them), in the order of `PhaseTimes::ns_per_touching_pair`: the
+/// stages, then the whole step.
+pub fn bytes_per_touching_pair(w: &World, touching: f64) -> Vec<f64> {
+    let bytes = bytes_per_step(w);
+    let per_pair = |b: f64| b / touching.max(1.0);
+    let step = per_pair(bytes.iter().sum());
+    bytes.iter().map(|&b| per_pair(b)).chain([step]).collect()
+}
